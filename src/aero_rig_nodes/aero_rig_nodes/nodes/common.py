@@ -1,0 +1,93 @@
+"""What every rig node shares: declared parameters with units and ranges, and main().
+
+A node is a thin adapter (parameters, topics, timing, safety); this module keeps the
+ROS boilerplate in one place so each node file reads as its wiring and nothing else.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+from typing import Any, Callable, Sequence
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import InvalidParameterValueException, ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+# Rig topic names (REP 144: lower snake case, relative so a namespace can hold a corner).
+TOPIC_POST_STATE = "post_state"
+TOPIC_CORNER_STATE = "corner_state"
+TOPIC_AERO_LOAD = "aero_load"
+TOPIC_RIG_EVENTS = "rig_events"
+TOPIC_AIR_SPEED = "air_speed"
+
+
+class NodeConfigError(ValueError):
+    """A parameter value the node cannot run with; the message names key and value."""
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One declared parameter: default, what it is, its unit and its allowed range."""
+
+    name: str
+    default: Any
+    description: str
+    unit: str = ""
+    low: float | None = None
+    high: float | None = None
+    read_only: bool = False
+
+    def descriptor(self) -> ParameterDescriptor:
+        text = f"{self.description} [{self.unit}]" if self.unit else self.description
+        desc = ParameterDescriptor(name=self.name, description=text, read_only=self.read_only)
+        if self.low is not None and self.high is not None:
+            if isinstance(self.default, bool):
+                pass
+            elif isinstance(self.default, int):
+                desc.integer_range = [IntegerRange(from_value=int(self.low), to_value=int(self.high), step=0)]
+            elif isinstance(self.default, float):
+                desc.floating_point_range = [
+                    FloatingPointRange(from_value=float(self.low), to_value=float(self.high), step=0.0)
+                ]
+        return desc
+
+
+def declare(node: Node, specs: Sequence[ParamSpec]) -> dict[str, Any]:
+    """Declare every spec on the node; return {name: value} after overrides.
+
+    rclpy itself rejects an override outside a declared range or of the wrong type;
+    a NaN/Inf float is rejected here because ranges do not catch it.
+    """
+    values = {}
+    for spec in specs:
+        value = node.declare_parameter(spec.name, spec.default, spec.descriptor()).value
+        if isinstance(value, float) and not math.isfinite(value):
+            raise NodeConfigError(f"parameter {spec.name} = {value}: must be finite")
+        values[spec.name] = value
+    return values
+
+
+def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> int:
+    """main() body for every rig executable.
+
+    Exit codes: 0 after SIGINT/SIGTERM or a normal finish, 2 for a bad parameter
+    (one line on stderr naming it), 1 for anything unexpected.
+    """
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = factory()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (NodeConfigError, InvalidParameterValueException, ParameterException, ValueError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
