@@ -31,8 +31,10 @@ def _wait_for_node(context, name: str, timeout_s: float = 30.0) -> bool:
 def test_node_starts_and_stops_cleanly(procs, ros_context, executable, sig):
     proc = procs.start(["ros2", "run", "aero_rig_nodes", executable])
     assert _wait_for_node(ros_context, executable), proc.stderr.read() if proc.poll() is not None else ""
-    assert procs.stop(proc, sig) == 0
-    assert "Traceback" not in proc.stderr.read()
+    code = procs.stop(proc, sig)
+    err = proc.stderr.read()
+    assert code == 0, err
+    assert "Traceback" not in err
 
 
 @pytest.mark.parametrize("executable,override", [

@@ -84,8 +84,14 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (NodeConfigError, InvalidParameterValueException, ParameterException, ValueError) as err:
+        if not rclpy.ok():  # SIGINT/SIGTERM landed while the node was being built
+            return 0
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except Exception:
+        if not rclpy.ok():  # same: a signal shut the context down mid-construction
+            return 0
+        raise
     finally:
         if node is not None:
             node.destroy_node()
