@@ -1,37 +1,131 @@
 """aero_load: the aero loader, running the discretised Theodorsen H(s) on chassis heave.
 
-Skeleton (issue 2): declares its parameters, publisher and subscription and shuts
-down cleanly. The discrete filter from the physics core arrives with issue 4.
+Data-driven in both timing modes: every CornerState k it receives gives one AeroLoad k
+(steady D0 = 1/2 rho U^2 c span CL, circulatory c_a C(z) on heave velocity from the
+physics core's ``DiscreteAeroFilter``, added mass m_a * heave acceleration for the
+record). A duplicate or old tick is ignored, so the filter is stepped once per tick.
+
+The air speed may change at run time (parameter ``wing.air_speed_mps`` or the
+``air_speed`` topic, std_msgs/Float64 in m/s): the filter is rebuilt for the new
+speed and keeps its wake state (assumption: the wake states carry over; exact only
+for slow speed changes, which is what a rig's speed trace is).
 """
 from __future__ import annotations
 
+import dataclasses
+import math
 import sys
 
-from aero_rig_msgs.msg import AeroLoad, CornerState, RigEvent
+from aero_rig_msgs.msg import AeroLoad, CornerState
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
+from std_msgs.msg import Float64
 
 from aero_rig_nodes.nodes.common import (
-    TOPIC_AERO_LOAD, TOPIC_CORNER_STATE, TOPIC_RIG_EVENTS, ParamSpec, declare, run_node,
+    TOPIC_AERO_LOAD, TOPIC_AIR_SPEED, TOPIC_CORNER_STATE, ParamSpec, declare, declare_rig_params,
+    run_node,
 )
+from aero_rig_nodes.nodes.conversions import fill_aero
+from aero_rig_nodes.nodes.gate import OutputGate
+from aero_rig_nodes.nodes.safety import EventPublisher, InputGuard, Interlock
+from aero_rig_nodes.physics.aero import added_mass_kg, steady_downforce_N
+from aero_rig_nodes.physics.discretise import DiscreteAeroFilter, require_rate
+from aero_rig_nodes.physics.errors import ParameterError
 
 PARAMS = (
-    ParamSpec("rate_hz", 1000.0, "loader tick rate", "Hz", 1.0, 20000.0),
-    ParamSpec("air_speed_mps", 50.0, "free-stream air speed", "m/s", 0.0, 150.0),
-    ParamSpec("chord_m", 0.241, "wing chord", "m", 1e-3, 5.0),
-    ParamSpec("span_m", 1.0, "wing span", "m", 1e-3, 5.0),
-    ParamSpec("air_density_kgpm3", 1.204, "air density (20 C, sea level)", "kg/m^3", 0.1, 2.0),
-    ParamSpec("lift_coefficient", 0.66, "steady downforce coefficient CL", "", -5.0, 5.0),
+    ParamSpec("rate_hz", 1000.0, "tick rate (must equal the plant's)", "Hz", 1.0, 20000.0),
+    ParamSpec("loader", 0, "loader id: 0 front-left, 1 front-right, 2 rear", "", 0, 2),
     ParamSpec("discretisation", "tustin", "tustin | zoh"),
+    ParamSpec("prewarp_hz", 0.0, "Tustin pre-warp frequency (0: none)", "Hz", 0.0, 10000.0),
+    ParamSpec("accuracy_f_max_hz", 30.0, "refuse a rate whose filter error up to here exceeds the limits", "Hz",
+              0.1, 10000.0),
+    ParamSpec("accuracy_max_db", 0.1, "max filter magnitude error up to accuracy_f_max_hz", "dB", 1e-6, 20.0),
+    ParamSpec("accuracy_max_deg", 1.0, "max filter phase error up to accuracy_f_max_hz", "deg", 1e-6, 90.0),
+    ParamSpec("wait_for_nodes", ["quarter_car_plant"], "nodes that must subscribe to aero_load first"),
+    ParamSpec("queue_depth", 64, "input/output queue depth", "", 2, 100000),
+    ParamSpec("aero_force_limit_n", 5000.0, "interlock: |total aero force| limit", "N", 0.0, 1e7),
+    ParamSpec("max_heave_vel_mps", 20.0, "reject heave velocity beyond +/- this", "m/s", 0.0, 1000.0),
 )
 
 
 class AeroLoader(Node):
-    def __init__(self, **overrides) -> None:
-        super().__init__("aero_load", **overrides)
-        self.settings = declare(self, PARAMS)
-        self.pub_load = self.create_publisher(AeroLoad, TOPIC_AERO_LOAD, 10)
-        self.pub_event = self.create_publisher(RigEvent, TOPIC_RIG_EVENTS, 10)
-        self.create_subscription(CornerState, TOPIC_CORNER_STATE, lambda _m: None, 10)
+    def __init__(self, **node_kwargs) -> None:
+        super().__init__("aero_load", **node_kwargs)
+        p = declare(self, PARAMS)
+        self.settings = p
+        self.wing = declare_rig_params(self, sections=("wing",)).wing
+        self.dt_s = round(1e9 / p["rate_hz"]) * 1e-9
+        self.dt_ns = round(1e9 / p["rate_hz"])
+        self.filter = self._build_filter(self.wing)
+        self.added_mass_kg = added_mass_kg(self.wing)
+        self.steady_n = steady_downforce_N(self.wing)
+
+        depth = p["queue_depth"]
+        self.events = EventPublisher(self)
+        self.pub = self.create_publisher(AeroLoad, TOPIC_AERO_LOAD, depth)
+        self.gate = OutputGate(self, self.pub, list(p["wait_for_nodes"]))
+        self.guard = InputGuard(TOPIC_CORNER_STATE, ("sprung_vel_mps", "sprung_acc_mps2"),
+                                {"sprung_vel_mps": p["max_heave_vel_mps"]})
+        self.interlock = Interlock("aero_force", "total aero force [N]", p["aero_force_limit_n"])
+        self.create_subscription(CornerState, TOPIC_CORNER_STATE, self._on_corner, depth)
+        self.create_subscription(Float64, TOPIC_AIR_SPEED, self._on_air_speed, 10)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.last_seq = -1
+        self.held = (0.0, 0.0)          # last valid (heave velocity, acceleration)
+        self.pending: list[AeroLoad] = []
+        self.create_timer(0.02, self._flush)
+
+    def _build_filter(self, wing) -> DiscreteAeroFilter:
+        p = self.settings
+        prewarp = p["prewarp_hz"] or None
+        require_rate(wing, self.dt_s, p["accuracy_max_db"], p["accuracy_max_deg"], p["accuracy_f_max_hz"],
+                     p["discretisation"], prewarp)
+        return DiscreteAeroFilter.from_params(wing, self.dt_s, p["discretisation"], prewarp)
+
+    def _on_corner(self, msg: CornerState) -> None:
+        if msg.seq <= self.last_seq:
+            return  # duplicate or late: the filter steps once per tick
+        self.last_seq = msg.seq
+        if self.guard.accept(msg, self.events):
+            self.held = (msg.sprung_vel_mps, msg.sprung_acc_mps2)
+        vel, acc = self.held  # a rejected tick holds the last valid heave state
+        out = fill_aero(AeroLoad(loader=self.settings["loader"]), msg.seq, self.dt_ns, self.steady_n,
+                        self.filter.step(vel), self.added_mass_kg * acc, self.wing.air_speed_mps)
+        self.interlock.check(out.total_force_n, self.events, out.header.stamp)
+        self.pending.append(out)
+        self._flush()
+
+    def _flush(self) -> None:
+        if self.pending and self.gate.ready():
+            for out in self.pending:
+                self.pub.publish(out)
+            self.pending.clear()
+
+    # -- run-time air speed -----------------------------------------------------------
+    def set_air_speed(self, speed_mps: float) -> None:
+        if not (math.isfinite(speed_mps) and speed_mps > 0):
+            raise ParameterError(f"wing.air_speed_mps = {speed_mps!r}: must be > 0")
+        wing = dataclasses.replace(self.wing, air_speed_mps=float(speed_mps))
+        state = self.filter.state
+        new = self._build_filter(wing)
+        new._z[:] = state  # wake states carry over (see module docstring)
+        self.wing, self.filter, self.steady_n = wing, new, steady_downforce_N(wing)
+
+    def _on_air_speed(self, msg: Float64) -> None:
+        try:
+            self.set_air_speed(msg.data)
+        except ValueError as err:
+            self.guard.rejected += 1
+            self.events.publish(1, "rejected_input", f"rejected {TOPIC_AIR_SPEED} = {msg.data}: {err}")
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        for param in params:
+            if param.name == "wing.air_speed_mps":
+                try:
+                    self.set_air_speed(param.value)
+                except ValueError as err:
+                    return SetParametersResult(successful=False, reason=str(err))
+        return SetParametersResult(successful=True)
 
 
 def main(args=None) -> int:

@@ -97,3 +97,36 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+# Unit of a physics-core field, from the suffix of its name (SI, REP 103).
+_UNIT_SUFFIXES = (("_kgpm3", "kg/m^3"), ("_Nspm", "N*s/m"), ("_Npm", "N/m"), ("_mps2", "m/s^2"),
+                  ("_mps", "m/s"), ("_kg", "kg"), ("_m", "m"), ("_N", "N"), ("_s", "s"))
+
+
+def unit_of(name: str) -> str:
+    return next((unit for suffix, unit in _UNIT_SUFFIXES if name.endswith(suffix)), "")
+
+
+def declare_rig_params(node: Node, sections: Sequence[str] = ("quarter_car", "wing")):
+    """Declare the physics core's RigParams as `<section>.<field>` parameters.
+
+    The names match a physics YAML nested under `ros__parameters`, so one file serves
+    the core and `--params-file`. Defaults are the paper's (config/quarter_car_paper.yaml);
+    the core validates the result, and its ParameterError names key and value.
+    """
+    import dataclasses
+
+    from aero_rig_nodes.physics.params import RigParams
+
+    paper = RigParams.paper()
+    data = paper.to_dict()
+    for section in sections:
+        section_obj = getattr(paper, section)
+        for f in dataclasses.fields(section_obj):
+            name = f"{section}.{f.name}"
+            spec = ParamSpec(name, float(getattr(section_obj, f.name)),
+                             (f.metadata.get("doc") or f"{section} {f.name.replace('_', ' ')}"),
+                             unit_of(f.name))
+            data[section][f.name] = declare(node, [spec])[name]
+    return RigParams.from_dict(data)

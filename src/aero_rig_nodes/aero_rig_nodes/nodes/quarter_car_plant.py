@@ -1,39 +1,196 @@
-"""quarter_car_plant: integrates the quarter car from post displacement and aero force.
+"""quarter_car_plant: the car on the rig, one corner, stepped from post and aero inputs.
 
-Skeleton (issue 2): declares its parameters, publishers and subscriptions and shuts
-down cleanly. The integration (exact discretisation from the physics core) arrives
-with issue 4.
+The model is the physics core's ``DiscreteQuarterCar`` (exact ZOH discretisation of
+the linear quarter car); this node only wires it to topics, times it and guards it.
+
+Tick semantics (lockstep): CornerState k is the corner at t_k = k dt. The node
+publishes CornerState 0 (the car at rest) once its peers are listening, then for
+every k >= 1 it waits for PostState k-1 (road) and, with aero, AeroLoad k-1 (the
+loader's answer to CornerState k-1), holds both over [t_(k-1), t_k) and publishes
+CornerState k. So the aero force acting over a tick comes from the heave velocity at
+its start: the one-sample loop delay of the graph (``physics.loop`` computes exactly
+this loop; the physics report gives its effect).
+
+With aero the wing's added mass joins the sprung mass (it cannot be applied as a
+force without an algebraic loop); the loader's steady + circulatory force is applied,
+relative to the steady downforce at the trim speed ``wing.air_speed_mps`` (the
+static equilibrium already carries it). The loader's added_mass_force_n is for
+reporting only.
 """
 from __future__ import annotations
 
+import math
 import sys
+import time
 
 from aero_rig_msgs.msg import AeroLoad, CornerState, PostState, RigEvent
 from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
 
 from aero_rig_nodes.nodes.common import (
-    TOPIC_AERO_LOAD, TOPIC_CORNER_STATE, TOPIC_POST_STATE, TOPIC_RIG_EVENTS,
-    ParamSpec, declare, run_node,
+    TOPIC_AERO_LOAD, TOPIC_CORNER_STATE, TOPIC_POST_STATE, TOPIC_RIG_EVENTS, ParamSpec, declare, declare_rig_params,
+    run_node,
 )
+from aero_rig_nodes.nodes.conversions import fill_corner, stamp, tick_time
+from aero_rig_nodes.nodes.gate import OutputGate
+from aero_rig_nodes.nodes.safety import EventPublisher, InputGuard, Interlock
+from aero_rig_nodes.nodes.timing import TickBuffer
+from aero_rig_nodes.physics.aero import steady_downforce_N
+from aero_rig_nodes.physics.plant import CornerState as CoreCorner
+from aero_rig_nodes.physics.plant import DiscreteQuarterCar
 
 PARAMS = (
-    ParamSpec("rate_hz", 1000.0, "plant tick rate", "Hz", 1.0, 20000.0),
-    ParamSpec("sprung_mass_kg", 40.0, "sprung (chassis) mass of the corner", "kg", 1e-3, 1e5),
-    ParamSpec("unsprung_mass_kg", 8.0, "unsprung (wheel) mass", "kg", 1e-3, 1e4),
-    ParamSpec("suspension_stiffness_npm", 2000.0, "suspension spring rate at the wheel", "N/m", 1e-3, 1e8),
-    ParamSpec("suspension_damping_nspm", 1200.0, "damper rate at the wheel", "N*s/m", 0.0, 1e6),
-    ParamSpec("tire_stiffness_npm", 15000.0, "tyre vertical stiffness", "N/m", 1e-3, 1e9),
+    ParamSpec("timing", "lockstep", "lockstep (data-driven, deterministic) | realtime (wall clock)"),
+    ParamSpec("rate_hz", 1000.0, "tick rate", "Hz", 1.0, 20000.0),
+    ParamSpec("corner", 0, "corner id: 0 FL, 1 FR, 2 RL, 3 RR", "", 0, 3),
+    ParamSpec("aero_enabled", True, "wait for and apply the aero loader's force; wing added mass on"),
+    ParamSpec("wait_for_nodes", ["aero_load"], "nodes that must subscribe to corner_state before tick 0"),
+    ParamSpec("input_timeout_s", 2.0, "wall time without an awaited input before a fault event", "s", 0.01, 3600.0),
+    ParamSpec("clock_every_ticks", 10, "publish /clock every N ticks (0: never)", "", 0, 1000000),
+    ParamSpec("queue_depth", 64, "input queue depth per topic (bounds the post's lead)", "", 2, 100000),
+    ParamSpec("max_road_disp_m", 0.5, "reject post displacement beyond +/- this", "m", 0.0, 10.0),
+    ParamSpec("max_aero_force_n", 1e5, "reject aero force beyond +/- this", "N", 0.0, 1e9),
+    ParamSpec("suspension_travel_limit_m", 0.1, "interlock: |suspension compression| limit", "m", 0.0, 10.0),
+    ParamSpec("trip_on_lift_off", True, "interlock: trip when total tyre load < 0"),
 )
 
 
 class QuarterCarPlant(Node):
-    def __init__(self, **overrides) -> None:
-        super().__init__("quarter_car_plant", **overrides)
-        self.settings = declare(self, PARAMS)
-        self.pub_state = self.create_publisher(CornerState, TOPIC_CORNER_STATE, 10)
-        self.pub_event = self.create_publisher(RigEvent, TOPIC_RIG_EVENTS, 10)
-        self.create_subscription(PostState, TOPIC_POST_STATE, lambda _m: None, 10)
-        self.create_subscription(AeroLoad, TOPIC_AERO_LOAD, lambda _m: None, 10)
+    def __init__(self, **node_kwargs) -> None:
+        super().__init__("quarter_car_plant", **node_kwargs)
+        p = declare(self, PARAMS)
+        if p["timing"] not in ("lockstep", "realtime"):
+            raise ValueError(f"parameter timing = {p['timing']!r}: must be 'lockstep' or 'realtime'")
+        self.settings, self.rig = p, declare_rig_params(self)
+        self.dt_ns = round(1e9 / p["rate_hz"])
+        self.aero = bool(p["aero_enabled"])
+        self.model = DiscreteQuarterCar.from_params(self.rig, self.dt_ns * 1e-9, with_wing_mass=self.aero)
+        self.trim_steady_n = steady_downforce_N(self.rig.wing) if self.aero else 0.0
+
+        depth = p["queue_depth"]
+        self.events = EventPublisher(self)
+        self.pub_corner = self.create_publisher(CornerState, TOPIC_CORNER_STATE, depth)
+        self.pub_clock = self.create_publisher(Clock, "/clock", 10)
+        self.posts: TickBuffer[float] = TickBuffer(depth)
+        self.loads: TickBuffer[float] = TickBuffer(depth)
+        self.post_guard = InputGuard(TOPIC_POST_STATE, ("displacement_m",), {"displacement_m": p["max_road_disp_m"]})
+        self.aero_guard = InputGuard(TOPIC_AERO_LOAD, ("steady_force_n", "circulatory_force_n"),
+                                     {"steady_force_n": p["max_aero_force_n"],
+                                      "circulatory_force_n": p["max_aero_force_n"]})
+        self.create_subscription(PostState, TOPIC_POST_STATE, self._on_post, depth)
+        if self.aero:
+            self.create_subscription(AeroLoad, TOPIC_AERO_LOAD, self._on_aero, depth)
+        self.create_subscription(RigEvent, TOPIC_RIG_EVENTS, self._on_event, 100)
+        self.profile_complete = False
+        self.interlocks = [
+            Interlock("suspension_travel", "suspension compression [m]", p["suspension_travel_limit_m"]),
+            Interlock("tire_lift_off", "total tyre load [N]", 0.0, lower_bound=True) if p["trip_on_lift_off"] else None,
+        ]
+        self.gate = OutputGate(self, self.pub_corner, list(p["wait_for_nodes"]) if self.aero else
+                               [n for n in p["wait_for_nodes"] if n != "aero_load"])
+        self.msg = CornerState(corner=p["corner"])
+        self.k = 0                      # next corner tick to publish
+        self.last_road_m = self.held_road_m = 0.0    # last used / last valid inputs
+        self.last_force_n = self.held_force_n = 0.0
+        self.stale_inputs = 0
+        self._progress_wall = time.monotonic()
+        self._timeout_reported = False
+        self._last_post_seq = self._last_load_seq = -1
+        if p["timing"] == "lockstep":
+            self.create_timer(0.02, self._start_when_ready)
+        self.create_timer(max(0.05, p["input_timeout_s"] / 4), self._watchdog)
+
+    # -- inputs ---------------------------------------------------------------------
+    # A rejected message still fills its tick, with the last valid value held, so
+    # lockstep goes on and nothing non-finite or out of range reaches the model.
+    def _on_post(self, msg: PostState) -> None:
+        if self.post_guard.accept(msg, self.events):
+            self.held_road_m = msg.displacement_m
+        self.posts.put(msg.seq, self.held_road_m)
+        self._advance()
+
+    def _on_aero(self, msg: AeroLoad) -> None:
+        if self.aero_guard.accept(msg, self.events):
+            self.held_force_n = msg.steady_force_n + msg.circulatory_force_n - self.trim_steady_n
+        self.loads.put(msg.seq, self.held_force_n)
+        self._advance()
+
+    def _on_event(self, msg: RigEvent) -> None:
+        if msg.code == "profile_complete":
+            self.profile_complete = True  # no more posts will come: stop the input watchdog
+
+    # -- lockstep -------------------------------------------------------------------
+    def _start_when_ready(self) -> None:
+        if self.k == 0 and self.gate.ready():
+            self._publish(self._rest_corner(), 0.0, 0.0)
+            self._advance()
+
+    def _rest_corner(self) -> CoreCorner:
+        return CoreCorner(*([0.0] * 9), self.model.static_tire_load_N)
+
+    def _advance(self) -> None:
+        """Compute every tick whose inputs are all here (lockstep)."""
+        if self.settings["timing"] != "lockstep" or self.k == 0:
+            return
+        while True:
+            k = self.k - 1  # inputs of the tick that ends at self.k
+            if not self.posts.has(k) or (self.aero and not self.loads.has(k)):
+                return
+            road = self.posts.pop(k)
+            force = self.loads.pop(k) if self.aero else 0.0
+            self._step(road, force)
+
+    def _step(self, road_m: float, force_n: float) -> None:
+        core = self.model.step(road_m, force_n)
+        self.last_road_m, self.last_force_n = road_m, force_n
+        self._publish(core, road_m, force_n)
+        self._progress_wall = time.monotonic()
+        self._timeout_reported = False
+
+    def _publish(self, core, road_m: float, force_n: float) -> None:
+        k = self.k
+        self.pub_corner.publish(fill_corner(self.msg, k, self.dt_ns, road_m, core, force_n))
+        every = self.settings["clock_every_ticks"]
+        if every and k % every == 0:
+            self.pub_clock.publish(Clock(clock=tick_time(k, self.dt_ns)))
+        for lock, value in zip(self.interlocks, (core.suspension_compression_m, core.tire_load_N)):
+            if lock is not None:
+                lock.check(value, self.events, self.msg.header.stamp)
+        self.k += 1
+
+    # -- real time ------------------------------------------------------------------
+    def realtime_tick(self) -> None:
+        """One wall-clock tick: newest valid inputs, held if nothing new (counted stale)."""
+        post_seq, load_seq = self.posts.latest_seq, self.loads.latest_seq
+        if post_seq == self._last_post_seq or (self.aero and load_seq == self._last_load_seq):
+            self.stale_inputs += 1
+        road = self.posts.pop(post_seq) if self.posts.has(post_seq) else self.last_road_m
+        force = self.loads.pop(load_seq) if self.aero and self.loads.has(load_seq) else self.last_force_n
+        self.posts.discard_before(post_seq)
+        self.loads.discard_before(load_seq)
+        self._last_post_seq, self._last_load_seq = post_seq, load_seq
+        self._step(road, force)
+
+    # -- supervision ----------------------------------------------------------------
+    def _watchdog(self) -> None:
+        if self.settings["timing"] != "lockstep" or self._timeout_reported or self.profile_complete:
+            return
+        waited = time.monotonic() - self._progress_wall
+        if waited < self.settings["input_timeout_s"]:
+            return
+        if self.k == 0:
+            missing = f"subscribers {self.gate.missing()} on {TOPIC_CORNER_STATE}"
+        else:
+            need = [] if self.posts.has(self.k - 1) else [f"{TOPIC_POST_STATE} seq {self.k - 1}"]
+            if self.aero and not self.loads.has(self.k - 1):
+                need.append(f"{TOPIC_AERO_LOAD} seq {self.k - 1}")
+            missing = " and ".join(need)
+        msg = RigEvent()
+        stamp(msg, self.k, self.dt_ns)
+        self.events.publish(RigEvent.SEVERITY_FAULT, "input_timeout",
+                            f"tick {self.k} waiting {waited:.1f} s for {missing}", stamp=msg.header.stamp,
+                            value=waited, limit=self.settings["input_timeout_s"])
+        self._timeout_reported = True
 
 
 def main(args=None) -> int:

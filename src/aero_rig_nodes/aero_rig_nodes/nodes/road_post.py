@@ -1,33 +1,161 @@
-"""road_post: the wheel-post actuator node (displacement-controlled post under one tyre).
+"""road_post: the wheel-post actuator (a displacement-controlled post under one tyre).
 
-Skeleton (issue 2): declares its parameters and publishers and shuts down cleanly.
-The profiles, actuator limits and lockstep timing arrive with issue 4.
+Profiles and the actuator model come from ``physics.road``; this node turns them into
+PostState ticks. Lockstep: tick k goes out once the plant has published CornerState
+k - window_ticks (the post runs ahead within a bounded window, so no node runs away
+and the plant never waits for the post). Real time: one tick per wall-clock period.
+
+After the profile's last tick the post publishes a ``profile_complete`` event and
+stops. Any TRIP event on ``rig_events`` (its own interlocks included) puts the post
+in HOLD: it stays where it is, mode MODE_HOLD, until the node is restarted.
 """
 from __future__ import annotations
 
+import math
 import sys
 
-from aero_rig_msgs.msg import PostState, RigEvent
+import numpy as np
+from aero_rig_msgs.msg import CornerState, PostState, RigEvent
 from rclpy.node import Node
 
 from aero_rig_nodes.nodes.common import (
-    TOPIC_POST_STATE, TOPIC_RIG_EVENTS, ParamSpec, declare, run_node,
+    TOPIC_CORNER_STATE, TOPIC_POST_STATE, TOPIC_RIG_EVENTS, ParamSpec, declare, run_node,
 )
+from aero_rig_nodes.nodes.conversions import fill_post, stamp
+from aero_rig_nodes.nodes.gate import OutputGate
+from aero_rig_nodes.nodes.safety import EventPublisher, Interlock
+from aero_rig_nodes.nodes.drive import load_drive_file
+from aero_rig_nodes.physics import road
 
+PROFILES = ("step", "sine", "sweep_log", "sweep_lin", "random", "replay")
 PARAMS = (
+    ParamSpec("timing", "lockstep", "lockstep (data-driven, deterministic) | realtime (wall clock)"),
     ParamSpec("rate_hz", 1000.0, "post sample rate", "Hz", 1.0, 20000.0),
-    ParamSpec("profile", "step", "step | sine | sweep_log | sweep_lin | random | replay"),
-    ParamSpec("amplitude_m", 0.01, "step height or sine amplitude", "m", -0.2, 0.2),
-    ParamSpec("stroke_limit_m", 0.05, "post stroke limit (+/-)", "m", 0.0, 0.5),
+    ParamSpec("corner", 0, "corner id: 0 FL, 1 FR, 2 RL, 3 RR", "", 0, 3),
+    ParamSpec("profile", "step", " | ".join(PROFILES)),
+    ParamSpec("duration_s", 2.0, "run length; the post stops after it", "s", 1e-3, 1e6),
+    ParamSpec("start_s", 0.0, "profile start (step time; sine/sweep start)", "s", 0.0, 1e6),
+    ParamSpec("amplitude_m", 0.01, "step height or sine/sweep amplitude", "m", -0.5, 0.5),
+    ParamSpec("frequency_hz", 5.0, "sine frequency", "Hz", 0.0, 5000.0),
+    ParamSpec("sweep_start_hz", 0.5, "sweep start frequency", "Hz", 1e-3, 5000.0),
+    ParamSpec("sweep_end_hz", 30.0, "sweep end frequency", "Hz", 1e-3, 5000.0),
+    ParamSpec("road_class", "C", "ISO 8608 road class A..H (profile random)"),
+    ParamSpec("vehicle_speed_mps", 50.0, "speed over the random road", "m/s", 0.1, 150.0),
+    ParamSpec("seed", 0, "random road seed", "", 0, 2**31 - 1),
+    ParamSpec("drive_file", "", "replay: CSV (time_s, road_m) or a bag folder"),
+    ParamSpec("drive_topic", "post_state", "replay from a bag: topic whose displacement is replayed"),
+    ParamSpec("stroke_limit_m", 0.1, "actuator end stop (+/-)", "m", 1e-6, 1.0),
+    ParamSpec("velocity_limit_mps", 2.0, "actuator velocity limit", "m/s", 1e-6, 100.0),
+    ParamSpec("acceleration_limit_mps2", 500.0, "actuator acceleration limit", "m/s^2", 1e-6, 1e5),
+    ParamSpec("servo_time_constant_s", 0.0, "first-order servo lag (0: ideal)", "s", 0.0, 10.0),
+    ParamSpec("interlock_stroke_m", 0.08, "interlock: |post displacement| trip level", "m", 0.0, 1.0),
+    ParamSpec("interlock_velocity_mps", 1.5, "interlock: |post velocity| trip level", "m/s", 0.0, 100.0),
+    ParamSpec("window_ticks", 8, "lockstep lead over the plant", "", 1, 100000),
+    ParamSpec("wait_for_nodes", ["quarter_car_plant"], "nodes that must subscribe to post_state first"),
 )
 
 
 class RoadPost(Node):
-    def __init__(self, **overrides) -> None:
-        super().__init__("road_post", **overrides)
-        self.settings = declare(self, PARAMS)
-        self.pub_state = self.create_publisher(PostState, TOPIC_POST_STATE, 10)
-        self.pub_event = self.create_publisher(RigEvent, TOPIC_RIG_EVENTS, 10)
+    BLOCK = 1000  # profile samples computed at a time (constant memory for long runs)
+
+    def __init__(self, **node_kwargs) -> None:
+        super().__init__("road_post", **node_kwargs)
+        p = declare(self, PARAMS)
+        self.settings = p
+        self.dt_ns = round(1e9 / p["rate_hz"])
+        self.dt_s = self.dt_ns * 1e-9
+        self.n_ticks = int(round(p["duration_s"] / self.dt_s))
+        self.profile = self._profile(p)
+        self.actuator = road.PostActuator(self.dt_s, p["stroke_limit_m"], p["velocity_limit_mps"],
+                                          p["acceleration_limit_mps2"], p["servo_time_constant_s"])
+        self.events = EventPublisher(self)
+        self.pub = self.create_publisher(PostState, TOPIC_POST_STATE, max(10, 2 * p["window_ticks"]))
+        self.gate = OutputGate(self, self.pub, list(p["wait_for_nodes"]))
+        self.interlocks = (Interlock("post_stroke", "post displacement [m]", p["interlock_stroke_m"]),
+                           Interlock("post_velocity", "post velocity [m/s]", p["interlock_velocity_mps"]))
+        self.create_subscription(CornerState, TOPIC_CORNER_STATE, self._on_corner, 10)
+        self.create_subscription(RigEvent, TOPIC_RIG_EVENTS, self._on_event, 100)
+        self.msg = PostState(corner=p["corner"])
+        self.k = 0
+        self.plant_seq = -1
+        self.hold = False
+        self.saturated_ticks = 0
+        self._block_start, self._block = -1, np.empty(0)
+        if p["timing"] == "lockstep":
+            self.create_timer(0.02, self._pump)
+
+    def _profile(self, p):
+        """Command displacement as a function of tick times (vectorised)."""
+        kind, amp, t0 = p["profile"], p["amplitude_m"], p["start_s"]
+        if kind == "step":
+            return lambda t: road.step_profile(t, amp, t0)
+        if kind == "sine":
+            return lambda t: np.where(t >= t0, road.sine_profile(t - t0, amp, p["frequency_hz"]), 0.0)
+        if kind in ("sweep_log", "sweep_lin"):
+            method = "logarithmic" if kind == "sweep_log" else "linear"
+            length = p["duration_s"] - t0
+            return lambda t: road.sweep_profile(t - t0, amp, p["sweep_start_hz"], p["sweep_end_hz"], length, method)
+        if kind == "random":
+            rr = road.RandomRoad(p["road_class"], p["vehicle_speed_mps"], p["seed"])
+            return lambda t: np.where(t >= t0, rr.displacement(t - t0), 0.0)
+        if kind == "replay":
+            time_s, disp_m = load_drive_file(p["drive_file"], p["drive_topic"])
+            return lambda t: road.table_profile(t - t0, time_s, disp_m)
+        raise ValueError(f"parameter profile = {kind!r}: must be one of {', '.join(PROFILES)}")
+
+    def command(self, k: int) -> float:
+        if not self._block_start <= k < self._block_start + self._block.size:
+            self._block_start = k
+            self._block = self.profile(np.arange(k, k + self.BLOCK) * self.dt_s)
+        return float(self._block[k - self._block_start])
+
+    # -- ticks --------------------------------------------------------------------------
+    def _publish_tick(self) -> None:
+        k = self.k
+        cmd = self.command(k)
+        if self.hold:
+            disp, vel, acc = self.actuator.disp_m, 0.0, 0.0
+        else:
+            disp, vel, acc, saturated = self.actuator.step(cmd)
+            self.saturated_ticks += saturated
+        mode = PostState.MODE_HOLD if self.hold else PostState.MODE_RUN
+        self.pub.publish(fill_post(self.msg, k, self.dt_ns, mode, disp, vel, acc, cmd))
+        for lock, value in zip(self.interlocks, (disp, vel)):
+            if lock.check(value, self.events, self.msg.header.stamp):
+                self.hold = True
+        self.k += 1
+        if self.k == self.n_ticks:
+            ev = RigEvent()
+            stamp(ev, self.k, self.dt_ns)
+            self.events.publish(RigEvent.SEVERITY_INFO, "profile_complete",
+                                f"{self.settings['profile']} profile complete after {self.n_ticks} ticks "
+                                f"({self.saturated_ticks} saturated)", stamp=ev.header.stamp)
+
+    def _pump(self) -> None:
+        """Lockstep: publish every tick the window allows."""
+        if not self.gate.ready():
+            return
+        limit = min(self.n_ticks, self.plant_seq + 1 + self.settings["window_ticks"])
+        while self.k < limit:
+            self._publish_tick()
+
+    def realtime_tick(self) -> None:
+        if self.k < self.n_ticks:
+            self._publish_tick()
+
+    def done(self) -> bool:
+        return self.k >= self.n_ticks
+
+    # -- inputs -------------------------------------------------------------------------
+    def _on_corner(self, msg: CornerState) -> None:
+        self.plant_seq = max(self.plant_seq, msg.seq)
+        if self.settings["timing"] == "lockstep":
+            self._pump()
+
+    def _on_event(self, msg: RigEvent) -> None:
+        if msg.severity >= RigEvent.SEVERITY_TRIP and not self.hold:
+            self.hold = True
+            self.get_logger().error(f"HOLD: {msg.source} {msg.code}: {msg.text}")
 
 
 def main(args=None) -> int:

@@ -1,0 +1,81 @@
+"""The quarter-car rig as nodes in one process: for tests, the demo and benchmarks.
+
+``RigGraph`` builds road_post, quarter_car_plant and (optionally) aero_load in one
+rclpy context with parameter overrides, spins them on one executor (EventsExecutor:
+the fastest here, see shared/ros2_on_pip.md) and collects what the plant publishes.
+The nodes are the same classes `ros2 run` starts; only the process boundary differs.
+"""
+from __future__ import annotations
+
+import time
+from typing import Any, Mapping
+
+import rclpy
+from aero_rig_msgs.msg import CornerState, RigEvent
+from rclpy.context import Context
+from rclpy.parameter import Parameter
+
+from aero_rig_nodes.nodes.aero_load import AeroLoader
+from aero_rig_nodes.nodes.common import TOPIC_CORNER_STATE, TOPIC_RIG_EVENTS
+from aero_rig_nodes.nodes.quarter_car_plant import QuarterCarPlant
+from aero_rig_nodes.nodes.road_post import RoadPost
+
+
+def overrides(values: Mapping[str, Any]) -> list[Parameter]:
+    return [Parameter(name, value=value) for name, value in values.items()]
+
+
+def make_executor(context: Context, kind: str = "events"):
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor(context=context)
+    from rclpy.executors import SingleThreadedExecutor
+
+    return SingleThreadedExecutor(context=context)
+
+
+class RigGraph:
+    """road_post + quarter_car_plant (+ aero_load) in one context, plus a recorder."""
+
+    def __init__(self, context: Context, *, aero: bool = True, post: Mapping[str, Any] | None = None,
+                 plant: Mapping[str, Any] | None = None, loader: Mapping[str, Any] | None = None,
+                 shared: Mapping[str, Any] | None = None, executor: str = "events",
+                 record: bool = True) -> None:
+        shared = dict(shared or {})
+        plant_params = {"aero_enabled": aero, "wait_for_nodes": ["aero_load"] if aero else [""], **shared,
+                        **(plant or {})}
+        kw = {"context": context}
+        self.post = RoadPost(parameter_overrides=overrides({**shared, **(post or {})}), **kw)
+        self.plant = QuarterCarPlant(parameter_overrides=overrides(plant_params), **kw)
+        self.loader = AeroLoader(parameter_overrides=overrides({**shared, **(loader or {})}), **kw) if aero else None
+        self.nodes = [n for n in (self.post, self.plant, self.loader) if n is not None]
+        self.executor = make_executor(context, executor)
+        for node in self.nodes:
+            self.executor.add_node(node)
+        self.corners: list[CornerState] = []
+        self.events: list[RigEvent] = []
+        if record:
+            self.recorder = rclpy.create_node("rig_graph_recorder", context=context)
+            self.recorder.create_subscription(CornerState, TOPIC_CORNER_STATE, self.corners.append, 1000)
+            self.recorder.create_subscription(RigEvent, TOPIC_RIG_EVENTS, self.events.append, 1000)
+            self.executor.add_node(self.recorder)
+            self.nodes.append(self.recorder)
+
+    def spin_until(self, condition, timeout_s: float) -> bool:
+        end = time.monotonic() + timeout_s
+        while not condition():
+            if time.monotonic() > end:
+                return False
+            self.executor.spin_once(timeout_sec=0.05)
+        return True
+
+    def run_ticks(self, n_corners: int, timeout_s: float = 60.0) -> bool:
+        """Spin until the plant has published CornerState 0..n_corners-1."""
+        return self.spin_until(lambda: self.plant.k >= n_corners, timeout_s)
+
+    def close(self) -> None:
+        for node in self.nodes:
+            self.executor.remove_node(node)
+            node.destroy_node()
+        self.executor.shutdown()
