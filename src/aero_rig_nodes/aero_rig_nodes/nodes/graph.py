@@ -41,12 +41,12 @@ class RigGraph:
     def __init__(self, context: Context, *, aero: bool = True, post: Mapping[str, Any] | None = None,
                  plant: Mapping[str, Any] | None = None, loader: Mapping[str, Any] | None = None,
                  shared: Mapping[str, Any] | None = None, executor: str = "events",
-                 record: bool = True) -> None:
+                 record: bool = True, with_post: bool = True) -> None:
         shared = dict(shared or {})
-        plant_params = {"aero_enabled": aero, "wait_for_nodes": ["aero_load"] if aero else [""], **shared,
-                        **(plant or {})}
+        waits = (["aero_load"] if aero else []) + (["rig_graph_recorder"] if record else [])
+        plant_params = {"aero_enabled": aero, "wait_for_nodes": waits or [""], **shared, **(plant or {})}
         kw = {"context": context}
-        self.post = RoadPost(parameter_overrides=overrides({**shared, **(post or {})}), **kw)
+        self.post = RoadPost(parameter_overrides=overrides({**shared, **(post or {})}), **kw) if with_post else None
         self.plant = QuarterCarPlant(parameter_overrides=overrides(plant_params), **kw)
         self.loader = AeroLoader(parameter_overrides=overrides({**shared, **(loader or {})}), **kw) if aero else None
         self.nodes = [n for n in (self.post, self.plant, self.loader) if n is not None]

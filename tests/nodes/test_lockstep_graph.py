@@ -1,0 +1,77 @@
+"""The rig graph in one process (lockstep) against the physics core's references.
+
+References are computed independently of the nodes: the core's streaming loop and
+its closed-form discrete state space (same scheme, so ~1e-12 m), python-control's
+continuous step response of F1 (ZOH is exact for a step input), and the continuous
+quarter car with aero (within the documented loop-delay error).
+"""
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+
+from aero_rig_nodes.physics import (DiscreteAeroFilter, DiscreteQuarterCar, RigParams, quarter_car_ss,
+                                    road_transfer_functions, run_node_loop, simulate_node_loop)
+
+from support.rig import IDEAL_POST
+
+pytestmark = [pytest.mark.ros, pytest.mark.timeout(120)]
+DT = 1e-3
+N = 1500  # 1.5 s of the 10 mm step: covers the peak and the settling
+
+
+def _sprung(graph, n=N) -> np.ndarray:
+    assert graph.run_ticks(n + 1, timeout_s=90), f"plant reached tick {graph.plant.k} of {n + 1}"
+    assert graph.spin_until(lambda: len(graph.corners) >= n + 1, 10), len(graph.corners)
+    corners = sorted(graph.corners, key=lambda c: c.seq)
+    assert [c.seq for c in corners[:n + 1]] == list(range(n + 1)), "gap or duplicate in corner_state"
+    return np.array([c.sprung_disp_m for c in corners[:n + 1]])
+
+
+def _step_graph(rig_graph, aero: bool, **kw):
+    return rig_graph(aero=aero, post={"profile": "step", "amplitude_m": 0.01, "duration_s": N * DT, **IDEAL_POST},
+                     **kw)
+
+
+def test_step_with_aero_equals_the_cores_discrete_loop(rig_graph):
+    rig = RigParams.paper()
+    y = _sprung(_step_graph(rig_graph, aero=True))
+    road = np.full(N, 0.01)
+    streaming = run_node_loop(DiscreteQuarterCar.from_params(rig, DT), DiscreteAeroFilter.from_params(rig.wing, DT), road)
+    closed_form = simulate_node_loop(rig, road, DT)
+    assert y[0] == 0.0
+    assert np.max(np.abs(y[1:] - streaming[:, 0])) < 1e-12
+    assert np.max(np.abs(y[1:] - closed_form[:, 0])) < 1e-9
+    assert y.max() > 0.01  # it does overshoot: the reference is not trivially zero
+
+
+def test_step_without_aero_equals_the_continuous_F1_step_response(rig_graph):
+    rig = RigParams.paper()
+    y = _sprung(_step_graph(rig_graph, aero=False))
+    f1, _f2 = road_transfer_functions(rig.quarter_car, None)
+    t = np.arange(N + 1) * DT
+    _, y_cont = control.step_response(0.01 * f1, T=t)
+    assert np.max(np.abs(y - y_cont)) < 1e-9
+
+
+def test_step_with_aero_is_within_the_loop_delay_error_of_the_continuous_model(rig_graph):
+    """Continuous quarter car + Theodorsen (no sample-and-hold in the loop) vs the graph.
+
+    The aero force over a tick comes from the heave velocity at its start: at 1 kHz
+    that changes the sprung trajectory by a few micrometres (physics report: loop
+    delay table). We bound it at 2e-5 m (0.2 % of the step) and check it is not zero.
+    """
+    rig = RigParams.paper()
+    y = _sprung(_step_graph(rig_graph, aero=True))
+    sysc = quarter_car_ss(rig.quarter_car, rig.wing, "jones_low_k")
+    t = np.arange(N + 1) * DT
+    resp = control.forced_response(sysc[0, 0], T=t, U=np.full(t.size, 0.01))
+    err = np.max(np.abs(y - resp.outputs))
+    assert 1e-9 < err < 2e-5, err
+
+
+def test_lockstep_runs_are_bit_identical_across_executors(rig_graph):
+    a = _sprung(_step_graph(rig_graph, aero=True, executor="events"), n=300)
+    b = _sprung(_step_graph(rig_graph, aero=True, executor="single"), n=300)
+    assert np.array_equal(a, b)
