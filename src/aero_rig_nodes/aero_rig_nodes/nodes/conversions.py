@@ -6,6 +6,8 @@ per tick.
 """
 from __future__ import annotations
 
+import struct
+
 from aero_rig_msgs.msg import AeroLoad, CornerState, PostState
 from builtin_interfaces.msg import Time
 
@@ -58,3 +60,23 @@ def fill_aero(msg: AeroLoad, k: int, dt_ns: int, steady_n: float, circulatory_n:
     msg.total_force_n = steady_n + circulatory_n + added_mass_n
     msg.air_speed_mps = air_speed_mps
     return msg
+
+
+def seq_from_cdr(raw: bytes) -> int:
+    """`seq` of a raw CDR message that starts `std_msgs/Header header` then `uint64 seq`.
+
+    Lets a node that only needs the tick index (the post's flow control) skip the
+    full deserialisation of a CornerState per tick. Layout (little-endian CDR):
+    4-byte encapsulation, stamp (int32 sec, uint32 nanosec), frame_id (uint32 length
+    incl. NUL, bytes), then seq aligned to 8 relative to the end of the encapsulation.
+    """
+    if raw[1] != 1:
+        raise ValueError("seq_from_cdr: only little-endian CDR is supported")
+    (length,) = _U32.unpack_from(raw, 12)
+    offset = 16 + length - 4
+    offset = 4 + ((offset + 7) & ~7)
+    return _U64.unpack_from(raw, offset)[0]
+
+
+_U32 = struct.Struct("<I")
+_U64 = struct.Struct("<Q")

@@ -13,6 +13,7 @@ from typing import Any, Mapping
 import rclpy
 from aero_rig_msgs.msg import CornerState, RigEvent
 from rclpy.context import Context
+from rclpy.task import Future
 from rclpy.parameter import Parameter
 
 from aero_rig_nodes.nodes.aero_load import AeroLoader
@@ -71,8 +72,18 @@ class RigGraph:
         return True
 
     def run_ticks(self, n_corners: int, timeout_s: float = 60.0) -> bool:
-        """Spin until the plant has published CornerState 0..n_corners-1."""
-        return self.spin_until(lambda: self.plant.k >= n_corners, timeout_s)
+        """Spin until the plant has published CornerState 0..n_corners-1.
+
+        The plant completes a Future at the target tick, so the executor spins in C++
+        between ticks instead of returning to a Python loop per event.
+        """
+        if self.plant.k >= n_corners:
+            return True
+        future = Future()
+        self.plant.tick_target = (n_corners, future)
+        self.executor.spin_until_future_complete(future, timeout_sec=timeout_s)
+        self.plant.tick_target = None
+        return self.plant.k >= n_corners
 
     def close(self) -> None:
         for node in self.nodes:

@@ -90,6 +90,7 @@ class QuarterCarPlant(Node):
                                [n for n in p["wait_for_nodes"] if n != "aero_load"])
         self.msg = CornerState(corner=p["corner"])
         self.k = 0                      # next corner tick to publish
+        self.tick_target: tuple[int, object] | None = None  # (k, Future) for in-process runs
         self.last_road_m = self.held_road_m = 0.0    # last used / last valid inputs
         self.last_force_n = self.held_force_n = 0.0
         self.stale_inputs = 0
@@ -157,6 +158,9 @@ class QuarterCarPlant(Node):
             if lock is not None:
                 lock.check(value, self.events, self.msg.header.stamp)
         self.k += 1
+        if self.tick_target is not None and self.k >= self.tick_target[0]:
+            self.tick_target[1].set_result(self.k)
+            self.tick_target = None
 
     # -- real time ------------------------------------------------------------------
     def realtime_tick(self) -> None:

@@ -21,7 +21,7 @@ from rclpy.node import Node
 from aero_rig_nodes.nodes.common import (
     TOPIC_CORNER_STATE, TOPIC_POST_STATE, TOPIC_RIG_EVENTS, ParamSpec, declare, run_node,
 )
-from aero_rig_nodes.nodes.conversions import fill_post, stamp
+from aero_rig_nodes.nodes.conversions import fill_post, seq_from_cdr, stamp
 from aero_rig_nodes.nodes.gate import OutputGate
 from aero_rig_nodes.nodes.safety import EventPublisher, Interlock
 from aero_rig_nodes.nodes.drive import load_drive_file
@@ -73,7 +73,8 @@ class RoadPost(Node):
         self.gate = OutputGate(self, self.pub, list(p["wait_for_nodes"]))
         self.interlocks = (Interlock("post_stroke", "post displacement [m]", p["interlock_stroke_m"]),
                            Interlock("post_velocity", "post velocity [m/s]", p["interlock_velocity_mps"]))
-        self.create_subscription(CornerState, TOPIC_CORNER_STATE, self._on_corner, 10)
+        # Flow control needs only the tick index: take raw CDR, skip deserialisation.
+        self.create_subscription(CornerState, TOPIC_CORNER_STATE, self._on_corner, 10, raw=True)
         self.create_subscription(RigEvent, TOPIC_RIG_EVENTS, self._on_event, 100)
         self.msg = PostState(corner=p["corner"])
         self.k = 0
@@ -147,8 +148,8 @@ class RoadPost(Node):
         return self.k >= self.n_ticks
 
     # -- inputs -------------------------------------------------------------------------
-    def _on_corner(self, msg: CornerState) -> None:
-        self.plant_seq = max(self.plant_seq, msg.seq)
+    def _on_corner(self, raw: bytes) -> None:
+        self.plant_seq = max(self.plant_seq, seq_from_cdr(raw))
         if self.settings["timing"] == "lockstep":
             self._pump()
 
