@@ -1,0 +1,175 @@
+"""Discrete circulatory aero filter for the aero-load node, its error, and a rate check.
+
+The node runs c_a C(s) (circulatory downforce per heave velocity, see
+``aero.circulatory_ss``) at the rig's tick. It is sampled with python-control
+(Tustin, optionally pre-warped so the response is exact at one frequency, or
+ZOH) and then stepped as a fixed 2-state update in numpy with preallocated
+buffers. The added-mass part m_a y'' is not filtered here: in the plant it
+joins the sprung mass (``quarter_car.mechanical_ss``); ``added_mass_kg``
+gives it for reporting.
+
+Convention: input heave velocity [m/s, positive up], output circulatory
+downforce increment [N, positive down], i.e. it can be fed straight into
+``DiscreteQuarterCar.step(road_m, downforce_N)``.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.signal import lfilter
+
+from .aero import TimeDomainModel, circulatory_ss
+from .errors import ParameterError, SampleRateError
+from .params import WingParams
+
+__all__ = ["Method", "DiscreteAeroFilter", "sample_circulatory", "discretisation_error", "require_rate"]
+
+Method = Literal["tustin", "zoh"]
+
+
+def sample_circulatory(wing: WingParams, dt_s: float, method: Method = "tustin",
+                       prewarp_hz: float | None = None,
+                       model: TimeDomainModel = "jones_low_k") -> control.StateSpace:
+    """c_a C(s) sampled at ``dt_s`` [s] by ``method``; ``prewarp_hz`` only with Tustin."""
+    if not (np.isfinite(dt_s) and dt_s > 0):
+        raise ParameterError(f"dt_s = {dt_s!r}: must be > 0")
+    if method not in ("tustin", "zoh"):
+        raise ParameterError(f"method = {method!r}: must be 'tustin' or 'zoh'")
+    if prewarp_hz is not None:
+        if method != "tustin":
+            raise ParameterError(f"prewarp_hz = {prewarp_hz!r}: only valid with method 'tustin'")
+        if not (0 < prewarp_hz < 0.5 / dt_s):
+            raise ParameterError(f"prewarp_hz = {prewarp_hz!r}: must be in (0, Nyquist = {0.5 / dt_s:g} Hz)")
+    sysc = circulatory_ss(wing, model)
+    warp = None if prewarp_hz is None else 2.0 * np.pi * prewarp_hz
+    return sysc.sample(dt_s, method=method, prewarp_frequency=warp)
+
+
+class DiscreteAeroFilter:
+    """Streaming circulatory force: ``step(heave_vel_mps) -> downforce_N``, state kept.
+
+    Output convention y[k] = C z[k] + D v[k] (same-tick feedthrough), then
+    z[k+1] = A z[k] + B v[k].
+    """
+
+    def __init__(self, sysd: control.StateSpace, *, method: str = "", prewarp_hz: float | None = None) -> None:
+        if sysd.ninputs != 1 or sysd.noutputs != 1 or not sysd.isdtime(strict=True):
+            raise ParameterError("DiscreteAeroFilter needs a 1-input 1-output discrete system")
+        self.sysd, self.dt_s, self.method, self.prewarp_hz = sysd, float(sysd.dt), method, prewarp_hz
+        n = sysd.nstates
+        self._a = np.asarray(sysd.A, float).reshape(n, n)
+        self._b = np.asarray(sysd.B, float).reshape(n)
+        self._c = np.asarray(sysd.C, float).reshape(n)
+        self._d = float(np.asarray(sysd.D).reshape(()))
+        self._z, self._tmp, self._bv = np.zeros(n), np.zeros(n), np.zeros(n)
+
+    @classmethod
+    def from_params(cls, wing: WingParams, dt_s: float, method: Method = "tustin",
+                    prewarp_hz: float | None = None,
+                    model: TimeDomainModel = "jones_low_k") -> "DiscreteAeroFilter":
+        """Build from the wing; see ``sample_circulatory`` for the arguments."""
+        return cls(sample_circulatory(wing, dt_s, method, prewarp_hz, model), method=method,
+                   prewarp_hz=prewarp_hz)
+
+    def step(self, heave_vel_mps: float) -> float:
+        """One tick: circulatory downforce [N] for this tick's heave velocity [m/s]."""
+        v = float(heave_vel_mps)
+        force = float(self._c @ self._z) + self._d * v
+        np.dot(self._a, self._z, out=self._tmp)
+        np.multiply(self._b, v, out=self._bv)
+        self._tmp += self._bv
+        self._z, self._tmp = self._tmp, self._z
+        return force
+
+    def reset(self) -> None:
+        """Back to rest (zero wake states)."""
+        self._z[:] = 0.0
+
+    @property
+    def state(self) -> NDArray[np.float64]:
+        return self._z.copy()
+
+    def filter(self, heave_vel_mps: ArrayLike) -> NDArray[np.float64]:
+        """Vectorised twin of repeated ``step`` from the current state (state advanced too)."""
+        v = np.asarray(heave_vel_mps, float)
+        y = self._d * v
+        z = self._z.copy()
+        # c_a C(s) is realised diagonally and Tustin/ZOH keep A diagonal: one lfilter per state.
+        if self._z.size and np.count_nonzero(self._a - np.diag(np.diag(self._a))) == 0:
+            for i, pole in enumerate(np.diag(self._a)):
+                zi, zf = lfilter([0.0, 1.0], [1.0, -pole], self._b[i] * v, zi=[z[i]])
+                y += self._c[i] * zi
+                z[i] = zf[0]
+        elif self._z.size:  # general A (a caller-supplied system): plain loop
+            for k, vk in enumerate(v):
+                y[k] += self._c @ z
+                z = self._a @ z + self._b * vk
+        self._z[:] = z
+        return y
+
+    def frequency_response(self, freq_hz: ArrayLike) -> NDArray[np.complex128]:
+        """Discrete response [N s/m] at z = exp(j omega dt)."""
+        f = np.atleast_1d(np.asarray(freq_hz, float))
+        return np.asarray(self.sysd(np.exp(2j * np.pi * f * self.dt_s)), complex).reshape(f.shape)
+
+
+def discretisation_error(wing: WingParams, dt_s: float, method: Method, freqs_hz: ArrayLike,
+                         prewarp_hz: float | None = None, model: TimeDomainModel = "jones_low_k"
+                         ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(magnitude error dB, phase error deg) of the sampled c_a C against the continuous one.
+
+    Error = discrete / continuous at each frequency (positive phase = lead).
+    """
+    f = np.atleast_1d(np.asarray(freqs_hz, float))
+    disc = DiscreteAeroFilter.from_params(wing, dt_s, method, prewarp_hz, model).frequency_response(f)
+    cont = np.asarray(circulatory_ss(wing, model)(2j * np.pi * f), complex).reshape(f.shape)
+    ratio = disc / cont
+    return 20.0 * np.log10(np.abs(ratio)), np.angle(ratio, deg=True)
+
+
+def _worst(wing: WingParams, dt_s: float, method: Method, f_max_hz: float,
+           prewarp_hz: float | None, model: TimeDomainModel) -> tuple[float, float, float, float]:
+    f = np.geomspace(min(0.01, f_max_hz), f_max_hz, 200)
+    mag, ph = discretisation_error(wing, dt_s, method, f, prewarp_hz, model)
+    i, j = int(np.argmax(np.abs(mag))), int(np.argmax(np.abs(ph)))
+    return float(mag[i]), float(f[i]), float(ph[j]), float(f[j])
+
+
+def require_rate(wing: WingParams, dt_s: float, max_err_db: float, max_err_deg: float,
+                 f_max_hz: float, method: Method = "tustin", prewarp_hz: float | None = None,
+                 model: TimeDomainModel = "jones_low_k") -> None:
+    """Raise ``SampleRateError`` if the filter's error up to ``f_max_hz`` exceeds the limits.
+
+    The message names the rate, the worst errors and where they occur, and the
+    lowest rate (on a 2^(1/4) ladder) that would meet the limits.
+    """
+    rate = 1.0 / dt_s
+    problem = None
+    if f_max_hz >= 0.5 * rate:
+        problem = f"f_max_hz = {f_max_hz:g} is not below the Nyquist frequency {0.5 * rate:g} Hz"
+    else:
+        mag, f_mag, ph, f_ph = _worst(wing, dt_s, method, f_max_hz, prewarp_hz, model)
+        if abs(mag) > max_err_db or abs(ph) > max_err_deg:
+            problem = (f"error {mag:+.3g} dB at {f_mag:.3g} Hz, {ph:+.3g} deg at {f_ph:.3g} Hz "
+                       f"exceeds {max_err_db:g} dB / {max_err_deg:g} deg up to {f_max_hz:g} Hz")
+    if problem is None:
+        return
+    need = _lowest_rate(wing, max_err_db, max_err_deg, f_max_hz, method, prewarp_hz, model)
+    hint = f"; about {need:.0f} Hz would do" if need else ""
+    raise SampleRateError(f"aero filter rate {rate:g} Hz (dt_s = {dt_s:g}, {method}): {problem}{hint}")
+
+
+def _lowest_rate(wing: WingParams, max_err_db: float, max_err_deg: float, f_max_hz: float,
+                 method: Method, prewarp_hz: float | None, model: TimeDomainModel) -> float | None:
+    rate = 2.5 * f_max_hz
+    while rate < 1e6:
+        if prewarp_hz is None or prewarp_hz < 0.5 * rate:
+            mag, _, ph, _ = _worst(wing, 1.0 / rate, method, f_max_hz, prewarp_hz, model)
+            if abs(mag) <= max_err_db and abs(ph) <= max_err_deg:
+                return rate
+        rate *= 2 ** 0.25
+    return None

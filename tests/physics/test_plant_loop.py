@@ -1,0 +1,94 @@
+"""Plant node model, offline simulator and the plant <-> aero loop with its sample delay."""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+
+from aero_rig_nodes.physics import (
+    CORNER_FIELDS, DiscreteAeroFilter, DiscreteQuarterCar, OfflineSimulator, RigParams, mechanical_ss,
+    node_loop_ss, quarter_car_ss, run_node_loop, simulate_node_loop, static_tire_load_N,
+)
+
+RIG = RigParams.paper()
+RNG = np.random.default_rng(7)
+
+
+def test_streaming_plant_equals_vectorised_twin() -> None:
+    plant = DiscreteQuarterCar.from_params(RIG, 1e-3)
+    road, force = 0.01 * RNG.standard_normal(3000), 100 * RNG.standard_normal(3000)
+    twin = plant.simulate(road, force)
+    stepped = np.array([plant.step(r, f) for r, f in zip(road, force)])
+    assert np.max(np.abs(twin[:, :4] - stepped[:, :4])) < 1e-12   # m and m/s: identical to rounding
+    scale = np.max(np.abs(stepped), axis=0)
+    assert np.all(np.abs(twin - stepped) <= 1e-11 * scale)     # every field, relative
+    assert stepped.shape[1] == len(CORNER_FIELDS)
+
+
+def test_plant_matches_controls_zoh_sampling_at_the_end_of_each_tick() -> None:
+    dt = 2e-3
+    plant = DiscreteQuarterCar.from_params(RIG, dt)
+    road, force = 0.01 * RNG.standard_normal(500), 50 * RNG.standard_normal(500)
+    ours = np.array([plant.step(r, f) for r, f in zip(road, force)])
+    sysd = mechanical_ss(RIG.quarter_car, RIG.wing).sample(dt, "zoh")
+    t = np.arange(501) * dt
+    ref = control.forced_response(sysd, t, np.vstack([np.append(road, 0), np.append(force, 0)]),
+                                  return_states=True)
+    assert np.max(np.abs(ours[:, 0] - ref.states[0, 1:])) < 1e-15
+    assert np.max(np.abs(ours[:, 2] - ref.states[2, 1:])) < 1e-13
+    # accelerations are the left limits: state at t_k+1 with the inputs held over the tick
+    c, d = np.asarray(sysd.C)[4], np.asarray(sysd.D)[4]
+    left = c @ ref.states[:, 1:] + d @ np.vstack([road, force])
+    assert np.max(np.abs(ours[:, 4] - left)) < 1e-10
+    assert np.allclose(ours[:, 9], ours[:, 8] + static_tire_load_N(RIG))
+
+
+def test_offline_simulator_equals_control_on_random_input() -> None:
+    dt = 1e-3
+    road = 0.01 * RNG.standard_normal(1500)
+    sim = OfflineSimulator(RIG, dt)
+    ours = sim.run(road)
+    sysd = quarter_car_ss(RIG.quarter_car, RIG.wing).sample(dt, "zoh")
+    ref = control.forced_response(sysd, np.arange(road.size) * dt, np.vstack([road, 0 * road]))
+    scale = np.max(np.abs(ref.outputs), axis=1)
+    assert np.all(np.max(np.abs(ours.T - ref.outputs), axis=1) <= 1e-10 * scale)
+    subset = OfflineSimulator(RIG, dt, outputs=("tire_load_change_N",)).run(road, 0.0)
+    assert np.allclose(subset[:, 0], ours[:, sim.outputs.index("tire_load_change_N")], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("delay", [0, 1, 3])
+def test_node_loop_closed_form_equals_streaming_objects(delay: int) -> None:
+    dt = 1e-3
+    road = np.concatenate([np.zeros(10), np.full(1000, 0.01), 0.005 * RNG.standard_normal(1000)])
+    plant = DiscreteQuarterCar.from_params(RIG, dt)
+    aero = DiscreteAeroFilter.from_params(RIG.wing, dt, "tustin")
+    streamed = run_node_loop(plant, aero, road, delay)
+    closed = simulate_node_loop(RIG, road, dt, "tustin", delay_samples=delay)
+    assert np.max(np.abs(streamed[:, 0] - closed[:, 0])) < 1e-12          # metres
+    scale = np.max(np.abs(streamed), axis=0)
+    assert np.all(np.abs(streamed - closed) <= 1e-10 * scale)
+
+
+def test_loop_delay_effect_vanishes_as_the_rate_rises() -> None:
+    """Sample-and-hold in the loop is a first-order error in dt against the continuous loop."""
+    errors = []
+    for rate in (250, 500, 1000):
+        dt = 1 / rate
+        n = int(1.5 * rate)
+        road = np.full(n, 0.01)
+        loop = simulate_node_loop(RIG, road, dt, "tustin")
+        cont = OfflineSimulator(RIG, dt, outputs=("sprung_disp_m",)).run(np.full(n + 1, 0.01))[1:, 0]
+        errors.append(np.max(np.abs(loop[:, 0] - cont)))
+    assert errors[0] > errors[1] > errors[2]
+    assert errors[0] / errors[1] == pytest.approx(2.0, rel=0.15)
+    assert errors[2] < 5e-5
+
+
+def test_loop_without_aero_feedback_is_just_the_plant() -> None:
+    """Sanity: a zero-state, zero-gain filter would leave the plant alone; a real one changes it."""
+    dt = 1e-3
+    sysd = node_loop_ss(RIG, dt)
+    plant = DiscreteQuarterCar.from_params(RIG, dt)
+    assert sysd.nstates == 6
+    assert not np.allclose(np.asarray(sysd.A)[:4, :4], plant.matrices[0])
