@@ -110,3 +110,21 @@ def test_bad_yaml_files(tmp_path) -> None:
     listy.write_text("- 1\n- 2\n")
     with pytest.raises(ParameterError, match="must be a mapping"):
         RigParams.from_yaml(listy)
+
+
+def test_ros_params_file_round_trip_and_node_sections_override(tmp_path):
+    import yaml
+
+    from aero_rig_nodes.physics import RigParams
+
+    rig = RigParams.paper()
+    path = tmp_path / "rig.yaml"
+    rig.to_yaml(path, ros=True)
+    assert yaml.safe_load(path.read_text())["/**"]["ros__parameters"]["quarter_car"]["sprung_mass_kg"] == 40.0
+    assert RigParams.from_yaml(path) == rig
+    data = {"/**": {"ros__parameters": {**rig.to_dict(), "rate_hz": 1000.0}},
+            "quarter_car_plant": {"ros__parameters": {"quarter_car": {"sprung_mass_kg": 42.0}}}}
+    path.write_text(yaml.safe_dump(data))
+    loaded = RigParams.from_yaml(path)
+    assert loaded.quarter_car.sprung_mass_kg == 42.0
+    assert loaded.quarter_car.unsprung_mass_kg == rig.quarter_car.unsprung_mass_kg

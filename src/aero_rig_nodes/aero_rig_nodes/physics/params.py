@@ -176,7 +176,9 @@ class RigParams:
             raise ParameterError(f"{path}: not valid YAML: {err}") from err
         if data is None:
             raise ParameterError(f"{path}: empty parameter file")
-        return cls.from_dict(data)
+        if not isinstance(data, Mapping):
+            raise ParameterError(f"{path}: top level must be a mapping, got {type(data).__name__}")
+        return cls.from_dict(_unwrap_ros_params(data, list(cls._SECTIONS) + ["gravity_mps2"]))
 
     @classmethod
     def paper(cls) -> "RigParams":
@@ -188,12 +190,37 @@ class RigParams:
         out["gravity_mps2"] = self.gravity_mps2
         return out
 
-    def to_yaml(self, path: str | Path) -> None:
-        Path(path).write_text(yaml.safe_dump(self.to_dict(), sort_keys=False), encoding="utf-8")
+    def to_yaml(self, path: str | Path, *, ros: bool = False) -> None:
+        """Write the parameters; ``ros=True`` wraps them as a ROS 2 params file
+        (``/**: ros__parameters:``) that the rig nodes load with ``--params-file``."""
+        data: dict[str, Any] = self.to_dict()
+        if ros:
+            data = {"/**": {"ros__parameters": data}}
+        Path(path).write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
 
     def replace(self, **sections: Any) -> "RigParams":
         """Copy with whole sections or ``gravity_mps2`` replaced (validated again)."""
         return dataclasses.replace(self, **sections)
+
+
+def _unwrap_ros_params(data: Mapping[str, Any], keys: list[str]) -> Mapping[str, Any]:
+    """A ROS 2 params file (``<node or /**>: ros__parameters: {...}``) -> the rig's keys.
+
+    Sections are merged in file order (a node's section after ``/**`` overrides it);
+    only the rig's own keys are kept, the nodes' other parameters are not ours.
+    A plain physics YAML passes through unchanged.
+    """
+    wrapped = [v["ros__parameters"] for v in data.values()
+               if isinstance(v, Mapping) and isinstance(v.get("ros__parameters"), Mapping)]
+    if not wrapped:
+        return data
+    merged: dict[str, Any] = {}
+    for params in wrapped:
+        for key in keys:
+            if key in params:
+                value = params[key]
+                merged[key] = {**merged.get(key, {}), **value} if isinstance(value, Mapping) else value
+    return merged
 
 
 def default_params_path() -> Path:

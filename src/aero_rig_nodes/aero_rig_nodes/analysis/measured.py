@@ -1,0 +1,129 @@
+"""Measured data in one shape, whether it came from a rig bag or a DAQ's CSV.
+
+The CSV contract (README "Measured-data CSV contract"): a header row, comma
+separated, SI units, one row per sample at a constant rate.
+
+    required: time_s, road_m, sprung_m, unsprung_m
+    optional: tire_force_N, aero_force_N, sprung_acc_mps2, speed_mps
+
+Positions are displacements from the rig's zero with no aero load, positive up;
+``tire_force_N`` is the tyre load change from that zero, compression positive;
+``aero_force_N`` is the force the wing puts on the chassis, positive down
+(downforce), its mean included. A YAML file of nominal parameters goes beside it.
+
+Everything wrong with a file is a ``MeasuredDataError`` whose message names the
+file and the problem; nothing is silently repaired.
+"""
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+REQUIRED = ("time_s", "road_m", "sprung_m", "unsprung_m")
+OPTIONAL = ("tire_force_N", "aero_force_N", "sprung_acc_mps2", "speed_mps")
+# A constant rate: every step within this fraction of the median step.
+RATE_TOLERANCE = 1e-3
+
+
+class MeasuredDataError(ValueError):
+    """A measured-data file that cannot be used; the message names file and problem."""
+
+
+@dataclass(frozen=True)
+class MeasuredRecord:
+    """Time-aligned channels of one run, SI units (see the module docstring)."""
+
+    time_s: np.ndarray
+    channels: dict[str, np.ndarray]
+    source: str = ""
+    meta: dict[str, object] = field(default_factory=dict)
+
+    @property
+    def dt_s(self) -> float:
+        return float(np.median(np.diff(self.time_s)))
+
+    @property
+    def rate_hz(self) -> float:
+        return 1.0 / self.dt_s
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.time_s if name == "time_s" else self.channels[name]
+
+    def has(self, name: str) -> bool:
+        return name in self.channels
+
+    def slice(self, start: int, stop: int) -> "MeasuredRecord":
+        return MeasuredRecord(self.time_s[start:stop], {k: v[start:stop] for k, v in self.channels.items()},
+                              self.source, dict(self.meta))
+
+    def __len__(self) -> int:
+        return int(self.time_s.size)
+
+
+def validate(time_s: np.ndarray, channels: dict[str, np.ndarray], source: str) -> MeasuredRecord:
+    """Check a record against the contract; return it or raise MeasuredDataError."""
+    missing = [c for c in REQUIRED[1:] if c not in channels]
+    if missing:
+        raise MeasuredDataError(f"{source}: missing required column(s): {', '.join(missing)}")
+    if time_s.size < 3:
+        raise MeasuredDataError(f"{source}: {time_s.size} rows; need at least 3")
+    for name, values in (("time_s", time_s), *channels.items()):
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            raise MeasuredDataError(f"{source}: column {name} has {bad.size} NaN/Inf/empty value(s), "
+                                    f"first at data row {bad[0] + 1}")
+    steps = np.diff(time_s)
+    if np.any(steps <= 0):
+        row = int(np.flatnonzero(steps <= 0)[0]) + 2
+        raise MeasuredDataError(f"{source}: time_s is not strictly increasing (data row {row})")
+    median = float(np.median(steps))
+    if np.max(np.abs(steps - median)) > RATE_TOLERANCE * median:
+        row = int(np.argmax(np.abs(steps - median))) + 2
+        raise MeasuredDataError(f"{source}: time_s is not at a constant rate (step {steps[row - 2]:.6g} s "
+                                f"at data row {row} vs median {median:.6g} s)")
+    return MeasuredRecord(time_s, channels, source)
+
+
+def load_csv(path: str | Path) -> MeasuredRecord:
+    """Read a CSV that follows the contract."""
+    path = Path(path)
+    try:
+        with path.open(newline="", encoding="utf-8") as f:
+            reader = csv.reader(f)
+            header = [h.strip() for h in next(reader)]
+            rows = [row for row in reader if row and any(cell.strip() for cell in row)]
+    except FileNotFoundError as err:
+        raise MeasuredDataError(f"{path}: no such file") from err
+    except StopIteration as err:
+        raise MeasuredDataError(f"{path}: empty file (no header row)") from err
+    except (UnicodeDecodeError, csv.Error) as err:
+        raise MeasuredDataError(f"{path}: not a readable CSV: {err}") from err
+    if "time_s" not in header:
+        raise MeasuredDataError(f"{path}: missing required column(s): time_s (header: {', '.join(header)})")
+    unknown = [h for h in header if h not in REQUIRED + OPTIONAL]
+    if unknown:
+        raise MeasuredDataError(f"{path}: unknown column(s) {', '.join(unknown)}; "
+                                f"allowed: {', '.join(REQUIRED + OPTIONAL)}")
+    data = np.full((len(rows), len(header)), np.nan)
+    for i, row in enumerate(rows):
+        if len(row) != len(header):
+            raise MeasuredDataError(f"{path}: data row {i + 1} has {len(row)} fields, header has {len(header)}")
+        for j, cell in enumerate(row):
+            try:
+                data[i, j] = float(cell) if cell.strip() else np.nan
+            except ValueError as err:
+                raise MeasuredDataError(f"{path}: data row {i + 1}, column {header[j]}: "
+                                        f"{cell!r} is not a number") from err
+    columns = {name: data[:, j] for j, name in enumerate(header)}
+    time_s = columns.pop("time_s")
+    return validate(time_s, columns, str(path))
+
+
+def write_csv(record: MeasuredRecord, path: str | Path) -> None:
+    """Write a record in the contract's format (full float precision)."""
+    names = [n for n in REQUIRED[1:] + OPTIONAL if record.has(n)]
+    table = np.column_stack([record.time_s] + [record.channels[n] for n in names])
+    np.savetxt(path, table, delimiter=",", header=",".join(["time_s"] + names), comments="", fmt="%.17g")
