@@ -11,7 +11,9 @@ from aero_rig_nodes.physics import ParameterError, QuarterCarParams, RigParams, 
 
 
 def paper_dict() -> dict:
-    return yaml.safe_load(default_params_path().read_text())
+    """The default file's rig keys as a plain nested dict (the file is a ROS params file)."""
+    data = yaml.safe_load(default_params_path().read_text())
+    return data["/**"]["ros__parameters"]
 
 
 def test_default_file_holds_the_papers_numbers() -> None:

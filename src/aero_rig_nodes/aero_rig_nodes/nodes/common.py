@@ -24,6 +24,56 @@ TOPIC_RIG_EVENTS = "rig_events"
 TOPIC_AIR_SPEED = "air_speed"
 
 
+def warn_unused_overrides(node: Node) -> list[str]:
+    """Log parameter overrides the node never declared (a typo on the command line).
+
+    Only a warning: a params file's ``/**`` section legitimately carries keys for
+    other nodes (e.g. quarter_car.* is for the plant, not the post).
+    """
+    unused = sorted(set(node._parameter_overrides) - set(node._parameters))
+    if unused:
+        node.get_logger().warning(f"parameters given but not declared by this node (ignored): {', '.join(unused)}")
+    return unused
+
+
+def make_executor(context=None):
+    """EventsExecutor: the fastest executor for these loops (shared/ros2_on_pip.md)."""
+    from rclpy.experimental import EventsExecutor
+
+    return EventsExecutor(context=context)
+
+
+def spin_until_shutdown(executor, poll_s: float = 0.2) -> None:
+    """executor.spin() that notices SIGINT/SIGTERM.
+
+    Jazzy's EventsExecutor.spin() does not wake when a signal shuts the context down,
+    so we spin in bounded windows (still in C++ between events) and check rclpy.ok().
+    """
+    from rclpy.task import Future
+
+    never = Future()
+    while rclpy.ok():
+        executor.spin_until_future_complete(never, timeout_sec=poll_s)
+
+
+def run_realtime(node: Node, executor) -> None:
+    """Tick the node at wall-clock deadlines until shutdown; print the loop statistics."""
+    import json
+
+    from aero_rig_nodes.nodes.timing import spin_realtime
+
+    period = 1.0 / node.settings["rate_hz"]
+    stats = None
+    try:
+        stats = spin_realtime(executor, period, [node.realtime_tick], rclpy.ok)
+    finally:
+        if stats is None:
+            return
+        summary = stats.summary()
+        summary["stale_inputs"] = getattr(node, "stale_inputs", 0)
+        print(json.dumps({"node": node.get_name(), "realtime": summary}), flush=True)
+
+
 class NodeConfigError(ValueError):
     """A parameter value the node cannot run with; the message names key and value."""
 
@@ -80,7 +130,13 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
     node = None
     try:
         node = factory()
-        rclpy.spin(node)
+        warn_unused_overrides(node)
+        executor = make_executor()
+        executor.add_node(node)
+        if getattr(node, "settings", {}).get("timing") == "realtime" and hasattr(node, "realtime_tick"):
+            run_realtime(node, executor)
+        else:
+            spin_until_shutdown(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (NodeConfigError, InvalidParameterValueException, ParameterException, ValueError) as err:
@@ -129,4 +185,6 @@ def declare_rig_params(node: Node, sections: Sequence[str] = ("quarter_car", "wi
                              (f.metadata.get("doc") or f"{section} {f.name.replace('_', ' ')}"),
                              unit_of(f.name))
             data[section][f.name] = declare(node, [spec])[name]
+    gravity = ParamSpec("gravity_mps2", paper.gravity_mps2, "gravitational acceleration", "m/s^2", 0.0, 100.0)
+    data["gravity_mps2"] = declare(node, [gravity])["gravity_mps2"]
     return RigParams.from_dict(data)
