@@ -12,6 +12,9 @@ EXECUTABLES = {
     "aero_load": "aero_rig_nodes.nodes.aero_load:main",
     "bag_logger": "aero_rig_nodes.nodes.bag_logger:main",
     "physics_report": "aero_rig_nodes.cli.physics_report:main",
+    "bringup": "aero_rig_nodes.cli.bringup:main",
+    "rig_report": "aero_rig_nodes.cli.rig_report:main",
+    "discrepancy": "aero_rig_nodes.cli.discrepancy:main",
     "demo": "aero_rig_nodes.cli.demo:main",
 }
 

@@ -24,13 +24,18 @@ TOPIC_RIG_EVENTS = "rig_events"
 TOPIC_AIR_SPEED = "air_speed"
 
 
+# Keys of the shared rig params file (`/**` section): for whichever node declares them.
+SHARED_PREFIXES = ("quarter_car.", "wing.", "effects.", "gravity_mps2", "rate_hz")
+
+
 def warn_unused_overrides(node: Node) -> list[str]:
     """Log parameter overrides the node never declared (a typo on the command line).
 
     Only a warning: a params file's ``/**`` section legitimately carries keys for
     other nodes (e.g. quarter_car.* is for the plant, not the post).
     """
-    unused = sorted(set(node._parameter_overrides) - set(node._parameters))
+    unused = sorted(name for name in set(node._parameter_overrides) - set(node._parameters)
+                    if not name.startswith(SHARED_PREFIXES))
     if unused:
         node.get_logger().warning(f"parameters given but not declared by this node (ignored): {', '.join(unused)}")
     return unused
