@@ -76,15 +76,3 @@ def test_lockstep_runs_are_bit_identical_across_executors(rig_graph):
     b = _sprung(_step_graph(rig_graph, aero=True, executor="single"), n=300)
     assert np.array_equal(a, b)
 
-
-@pytest.mark.parametrize("frame_id", ["", "a", "abc", "abcd", "base_link_front_left"])
-def test_seq_read_from_raw_cdr_matches_rclpy_serialisation(frame_id):
-    from aero_rig_msgs.msg import CornerState, PostState
-    from rclpy.serialization import serialize_message
-
-    from aero_rig_nodes.nodes.conversions import seq_from_cdr
-
-    for cls in (CornerState, PostState):
-        msg = cls(seq=2**40 + 12345)
-        msg.header.frame_id = frame_id
-        assert seq_from_cdr(serialize_message(msg)) == 2**40 + 12345

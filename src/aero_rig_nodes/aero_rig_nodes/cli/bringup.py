@@ -93,9 +93,9 @@ class Monitor:
         print(f"[event] {msg.source} {msg.code}: {msg.text}", flush=True)
 
     def _on_corner(self, raw: bytes) -> None:
-        from aero_rig_nodes.nodes.conversions import seq_from_cdr
+        from aero_rig_nodes.nodes.conversions import CORNER
 
-        self.last_seq = max(self.last_seq, seq_from_cdr(raw))
+        self.last_seq = max(self.last_seq, CORNER.decode(raw).seq)
         self.last_tick_wall = time.monotonic()
 
     def spin(self, seconds: float) -> None:

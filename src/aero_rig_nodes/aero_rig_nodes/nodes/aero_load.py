@@ -25,7 +25,7 @@ from aero_rig_nodes.nodes.common import (
     TOPIC_AERO_LOAD, TOPIC_AIR_SPEED, TOPIC_CORNER_STATE, ParamSpec, declare, declare_rig_params,
     run_node,
 )
-from aero_rig_nodes.nodes.conversions import fill_aero
+from aero_rig_nodes.nodes.conversions import CORNER, encode_aero, tick_time, view_time
 from aero_rig_nodes.nodes.gate import OutputGate
 from aero_rig_nodes.nodes.safety import EventPublisher, InputGuard, Interlock
 from aero_rig_nodes.physics.aero import added_mass_kg, steady_downforce_N
@@ -67,12 +67,13 @@ class AeroLoader(Node):
         self.guard = InputGuard(TOPIC_CORNER_STATE, ("sprung_vel_mps", "sprung_acc_mps2"),
                                 {"sprung_vel_mps": p["max_heave_vel_mps"]})
         self.interlock = Interlock("aero_force", "total aero force [N]", p["aero_force_limit_n"])
-        self.create_subscription(CornerState, TOPIC_CORNER_STATE, self._on_corner, depth)
+        self.create_subscription(CornerState, TOPIC_CORNER_STATE, self._on_corner, depth, raw=True)
         self.create_subscription(Float64, TOPIC_AIR_SPEED, self._on_air_speed, 10)
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.loader_id = p["loader"]
         self.last_seq = -1
         self.held = (0.0, 0.0)          # last valid (heave velocity, acceleration)
-        self.pending: list[AeroLoad] = []
+        self.pending: list[bytes] = []
         self.create_timer(0.02, self._flush)
 
     def _build_filter(self, wing) -> DiscreteAeroFilter:
@@ -82,16 +83,18 @@ class AeroLoader(Node):
                      p["discretisation"], prewarp)
         return DiscreteAeroFilter.from_params(wing, self.dt_s, p["discretisation"], prewarp)
 
-    def _on_corner(self, msg: CornerState) -> None:
-        if msg.seq <= self.last_seq:
+    def _on_corner(self, raw: bytes) -> None:
+        msg = CORNER.decode(raw)
+        k = msg.seq
+        if k <= self.last_seq:
             return  # duplicate or late: the filter steps once per tick
-        self.last_seq = msg.seq
-        if self.guard.accept(msg, self.events):
+        self.last_seq = k
+        if self.guard.accept(msg, self.events, view_time(msg)):
             self.held = (msg.sprung_vel_mps, msg.sprung_acc_mps2)
         vel, acc = self.held  # a rejected tick holds the last valid heave state
-        out = fill_aero(AeroLoad(loader=self.settings["loader"]), msg.seq, self.dt_ns, self.steady_n,
-                        self.filter.step(vel), self.added_mass_kg * acc, self.wing.air_speed_mps)
-        self.interlock.check(out.total_force_n, self.events, out.header.stamp)
+        circulatory, added = self.filter.step(vel), self.added_mass_kg * acc
+        out = encode_aero(k, self.dt_ns, self.loader_id, self.steady_n, circulatory, added, self.wing.air_speed_mps)
+        self.interlock.check(self.steady_n + circulatory + added, self.events, lambda: tick_time(k, self.dt_ns))
         self.pending.append(out)
         self._flush()
 

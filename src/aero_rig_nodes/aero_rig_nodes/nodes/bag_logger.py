@@ -1,31 +1,280 @@
-"""bag_logger: records rig topics to a rosbag2 bag in MCAP storage.
+"""bag_logger: records rig topics to a rosbag2 bag (metadata.yaml + MCAP), as it goes.
 
-Skeleton (issue 2): declares its parameters and shuts down cleanly. Recording
-arrives with issue 4.
+Subscriptions are raw (CDR bytes go straight to ``bagio.BagWriter``, nothing is
+deserialised); the record time is the receive time at the logger (system clock, or
+the node clock when use_sim_time is set; Jazzy's EventsExecutor cannot hand over the
+middleware's MessageInfo), while analysis reads the header stamps. Rig topics of
+known type are subscribed at once; any other topic when the graph shows its type
+(polled every ``discovery_period_s``), with reliability/durability matching the
+publishers', like rosbag2.
+
+Stopping: SIGINT/SIGTERM close the bag cleanly (summary, footer, final metadata.yaml).
+After a SIGKILL the bag is readable up to its last complete chunk
+(``bagio.BagReader(path, recover=True)`` or ``bagio.recover_bag``): a chunk is
+written when it reaches ``chunk_size_bytes`` or ``flush_period_s`` after the last one,
+so the loss bound is min(chunk_size_bytes of records, flush_period_s of messages),
+plus what the middleware had not delivered yet.
+
+Events (rig_events): recording_started, recording_stopped (INFO), bag_write_failed
+(FAULT: recording stops, the file keeps its complete chunks), topic_type_mismatch
+and topic_type_unknown (WARN).
 """
 from __future__ import annotations
 
+import functools
+import importlib
+import signal
 import sys
+import time
+from pathlib import Path
 
+from aero_rig_msgs.msg import RigEvent
+from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from aero_rig_nodes.nodes.common import ParamSpec, declare, run_node
+from aero_rig_nodes.bagio import COMPRESSIONS, DEFAULT_CHUNK_SIZE, BagError, BagWriter
+from aero_rig_nodes.nodes.common import (
+    TOPIC_AERO_LOAD, TOPIC_CORNER_STATE, TOPIC_POST_STATE, TOPIC_RIG_EVENTS, NodeConfigError,
+    ParamSpec, declare, run_node,
+)
+from aero_rig_nodes.nodes.safety import EventPublisher
+
+DEFAULT_TOPICS = [TOPIC_POST_STATE, TOPIC_CORNER_STATE, TOPIC_AERO_LOAD, TOPIC_RIG_EVENTS, "/clock"]
+# Types of the rig's own topics, by last name component: subscribed before any publisher is up.
+KNOWN_TYPES = {
+    TOPIC_POST_STATE: "aero_rig_msgs/msg/PostState",
+    TOPIC_CORNER_STATE: "aero_rig_msgs/msg/CornerState",
+    TOPIC_AERO_LOAD: "aero_rig_msgs/msg/AeroLoad",
+    TOPIC_RIG_EVENTS: "aero_rig_msgs/msg/RigEvent",
+    "clock": "rosgraph_msgs/msg/Clock",
+}
+HOUSEKEEPING_S = 0.1  # stop requests and flush deadlines are checked this often
 
 PARAMS = (
-    ParamSpec("output_dir", "bags/rig", "bag folder to create (must not exist)"),
-    ParamSpec("topics", ["post_state", "corner_state", "aero_load", "rig_events", "/clock"],
-              "topics to record"),
+    ParamSpec("output_dir", "", "bag folder to create (must not exist); empty: "
+              "bags/rig_<YYYY_MM_DD-HH_MM_SS> under the working directory"),
+    ParamSpec("topics", DEFAULT_TOPICS, "topics to record; relative names resolve in the node's namespace"),
+    ParamSpec("compression", "zstd", "MCAP chunk compression: none | zstd"),
+    ParamSpec("chunk_size_bytes", DEFAULT_CHUNK_SIZE, "records per MCAP chunk before it is written "
+              "(bounds the loss after SIGKILL)", "B", 4096, 64 * 1024 * 1024),
+    ParamSpec("flush_period_s", 0.5, "write the pending chunk at least this often "
+              "(bounds the loss after SIGKILL in time)", "s", 0.05, 60.0),
+    ParamSpec("queue_depth", 1000, "subscription queue depth (reliable, keep last)", "", 1, 100000),
+    ParamSpec("discovery_period_s", 0.5, "graph poll period for topics whose type is not known yet",
+              "s", 0.05, 10.0),
+    ParamSpec("fsync", False, "fsync the file after each chunk (survives power loss, costs I/O)"),
 )
 
 
+def default_output_dir() -> Path:
+    """bags/rig_<stamp> (rosbag2's naming), with a suffix if that second is taken."""
+    base = Path("bags") / time.strftime("rig_%Y_%m_%d-%H_%M_%S")
+    path, n = base, 1
+    while path.exists():
+        n += 1
+        path = base.with_name(f"{base.name}_{n}")
+    return path
+
+
+def message_class(msgtype: str):
+    """'pkg/msg/Name' -> the rosidl Python class (ImportError/AttributeError if absent)."""
+    pkg, _, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.msg"), name)
+
+
 class BagLogger(Node):
+    """Records ``topics`` into ``output_dir`` from construction until stop_recording()/destroy."""
+
     def __init__(self, **overrides) -> None:
         super().__init__("bag_logger", **overrides)
-        self.settings = declare(self, PARAMS)
+        p = self.settings = declare(self, PARAMS)
+        if p["compression"] not in COMPRESSIONS:
+            raise NodeConfigError(f"parameter compression = {p['compression']!r}: must be one of "
+                                  f"{' | '.join(COMPRESSIONS)}")
+        topics = [t.strip() for t in p["topics"] if t.strip()]
+        if not topics:
+            raise NodeConfigError("parameter topics = []: name at least one topic")
+        self.topics = list(dict.fromkeys(self.resolve_topic_name(t) for t in topics))
+        self.output_dir = Path(p["output_dir"]) if p["output_dir"] else default_output_dir()
+        if self.output_dir.exists():
+            raise NodeConfigError(f"parameter output_dir = {str(self.output_dir)!r}: exists already; "
+                                  "a bag is never overwritten, choose a new folder")
+        self.events = EventPublisher(self)
+        self.writer = BagWriter(self.output_dir, compression=p["compression"],
+                                chunk_size_bytes=p["chunk_size_bytes"], fsync=p["fsync"])
+        try:
+            self.writer.open()
+        except BagError as err:
+            raise NodeConfigError(f"parameter output_dir = {str(self.output_dir)!r}: {err.problem}") from err
+        self.recording = True
+        self.stop_reason: str | None = None
+        self.failure: str | None = None
+        self.subscriptions_by_topic: dict[str, object] = {}
+        self._warned: set[str] = set()
+        self._use_sim_time = self.get_parameter("use_sim_time").value
+        self._last_flush = time.monotonic()
+        try:
+            for topic in self.topics:
+                known = KNOWN_TYPES.get(topic.rsplit("/", 1)[-1])
+                if known is not None:
+                    self._subscribe(topic, known, self._default_qos())
+        except BaseException:
+            self.writer.abort()
+            raise
+        self.create_timer(HOUSEKEEPING_S, self._housekeeping)
+        self.create_timer(p["discovery_period_s"], self._discover)
+        self._discover()
+        self._event(RigEvent.SEVERITY_INFO, "recording_started",
+                    f"recording {len(self.topics)} topics to {self.output_dir} "
+                    f"({p['compression']}, chunks {p['chunk_size_bytes']} B or {p['flush_period_s']} s)")
+
+    # ---- subscriptions ---------------------------------------------------------------------
+    def _default_qos(self) -> QoSProfile:
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self.settings["queue_depth"],
+                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+
+    def _subscribe(self, topic: str, msgtype: str, qos: QoSProfile) -> None:
+        self.writer.add_topic(topic, msgtype)
+        self.subscriptions_by_topic[topic] = self.create_subscription(
+            message_class(msgtype), topic, functools.partial(self._on_message, topic), qos, raw=True)
+        self.get_logger().info(f"recording {topic} [{msgtype}]")
+
+    def _discover(self) -> None:
+        """Subscribe to topics whose type the graph now shows; warn on a type mismatch."""
+        if not self.recording:
+            return
+        graph = dict(self.get_topic_names_and_types())
+        for topic in self.topics:
+            types = graph.get(topic)
+            if not types:
+                continue
+            if topic in self.subscriptions_by_topic:
+                recorded = self.writer.topics[topic]
+                if types != [recorded]:
+                    self._warn_once(f"type:{topic}", "topic_type_mismatch",
+                                    f"{topic} is published as {types}; recording only {recorded}")
+                continue
+            if len(types) != 1:
+                self._warn_once(f"types:{topic}", "topic_type_mismatch",
+                                f"{topic} has several types {types}; not recorded")
+                continue
+            try:
+                self._subscribe(topic, types[0], self._adapted_qos(topic))
+            except (ImportError, AttributeError, ValueError, BagError) as err:
+                self._warn_once(f"unknown:{topic}", "topic_type_unknown",
+                                f"{topic} [{types[0]}] cannot be recorded: {err}")
+
+    def _adapted_qos(self, topic: str) -> QoSProfile:
+        """Reliable/transient-local only if every publisher offers it (as rosbag2 does)."""
+        qos = self._default_qos()
+        offered = [info.qos_profile for info in self.get_publishers_info_by_topic(topic)]
+        if any(q.reliability == ReliabilityPolicy.BEST_EFFORT for q in offered):
+            qos.reliability = ReliabilityPolicy.BEST_EFFORT
+        if offered and all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered):
+            qos.durability = DurabilityPolicy.TRANSIENT_LOCAL
+        return qos
+
+    # ---- hot path ----------------------------------------------------------------------------
+    def _on_message(self, topic: str, data: bytes) -> None:
+        if not self.recording:
+            return
+        stamp = self.get_clock().now().nanoseconds if self._use_sim_time else time.time_ns()
+        try:
+            self.writer.write_raw(topic, stamp, data)
+        except BagError as err:
+            self._fail(err)
+
+    # ---- timers, stop and failure ------------------------------------------------------------
+    def _housekeeping(self) -> None:
+        if self.stop_reason is not None and self.recording:
+            self.stop_recording(self.stop_reason)
+            self.context.try_shutdown()
+            return
+        now = time.monotonic()
+        if self.recording and now - self._last_flush >= self.settings["flush_period_s"]:
+            self._last_flush = now
+            try:
+                self.writer.flush()
+            except BagError as err:
+                self._fail(err)
+
+    def request_stop(self, reason: str) -> None:
+        """Ask for a clean stop from a signal handler; done by the next housekeeping tick."""
+        if self.stop_reason is None:
+            self.stop_reason = reason
+
+    def stop_recording(self, reason: str = "stopped") -> None:
+        """Close the bag (complete: summary, footer, final metadata.yaml) and say so."""
+        if not self.recording:
+            return
+        self.recording = False
+        counts = self.writer.counts
+        try:
+            self.writer.set_custom_data("aero_rig.stop_reason", reason)
+            self.writer.close()
+        except BagError as err:
+            self._event(RigEvent.SEVERITY_FAULT, "bag_write_failed", f"closing the bag failed: {err}",
+                        wait_acked=True)
+            return
+        self._event(RigEvent.SEVERITY_INFO, "recording_stopped",
+                    f"{reason}: wrote {sum(counts.values())} messages on {len(counts)} topics to "
+                    f"{self.output_dir}", value=float(sum(counts.values())), wait_acked=True)
+
+    def _fail(self, err: BagError) -> None:
+        """A write failed: stop recording; the file keeps every complete chunk."""
+        self.recording = False
+        self.failure = str(err)
+        self.writer.abort()
+        self._event(RigEvent.SEVERITY_FAULT, "bag_write_failed",
+                    f"{err}; recording stopped, the bag is readable up to its last complete chunk")
+
+    def _warn_once(self, key: str, code: str, text: str) -> None:
+        if key not in self._warned:
+            self._warned.add(key)
+            self._event(RigEvent.SEVERITY_WARN, code, text)
+
+    def _event(self, severity: int, code: str, text: str, *, wait_acked: bool = False, **kw) -> None:
+        """Publish a RigEvent; ``wait_acked`` (only once recording is over) lets it reach its
+        subscribers before the node shuts down."""
+        if not self.context.ok():  # shut down by rclpy's signal handler: log only
+            self.get_logger().info(f"[{code}] {text}")
+            return
+        try:
+            self.events.publish(severity, code, text, **kw)
+            if wait_acked:
+                events_topic = self.resolve_topic_name(TOPIC_RIG_EVENTS)
+                for pub in self.publishers:
+                    if pub.topic_name == events_topic:
+                        pub.wait_for_all_acked(Duration(seconds=0.5))
+        except Exception as err:  # publishing must never hide the bag's state
+            self.get_logger().warning(f"[{code}] {text} (event not published: {err})")
+
+    def destroy_node(self) -> None:
+        self.stop_recording("node destroyed")
+        super().destroy_node()
+
+
+def _stop_cleanly_on_signals(node: BagLogger) -> None:
+    """SIGINT/SIGTERM ask the node to close its bag, then it shuts the context down itself.
+
+    rclpy's own handlers shut the context down at once, after which the stop event
+    could no longer be published.
+    """
+    from rclpy.signals import uninstall_signal_handlers
+
+    uninstall_signal_handlers()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, _frame: node.request_stop(signal.Signals(signum).name))
 
 
 def main(args=None) -> int:
-    return run_node(BagLogger, args)
+    def factory() -> BagLogger:
+        node = BagLogger()
+        _stop_cleanly_on_signals(node)
+        return node
+
+    return run_node(factory, args)
 
 
 if __name__ == "__main__":

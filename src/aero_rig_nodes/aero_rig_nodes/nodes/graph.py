@@ -17,6 +17,7 @@ from rclpy.task import Future
 from rclpy.parameter import Parameter
 
 from aero_rig_nodes.nodes.aero_load import AeroLoader
+from aero_rig_nodes.nodes import common
 from aero_rig_nodes.nodes.common import TOPIC_CORNER_STATE, TOPIC_RIG_EVENTS
 from aero_rig_nodes.nodes.quarter_car_plant import QuarterCarPlant
 from aero_rig_nodes.nodes.road_post import RoadPost
@@ -28,9 +29,7 @@ def overrides(values: Mapping[str, Any]) -> list[Parameter]:
 
 def make_executor(context: Context, kind: str = "events"):
     if kind == "events":
-        from rclpy.experimental import EventsExecutor
-
-        return EventsExecutor(context=context)
+        return common.make_executor(context)
     from rclpy.executors import SingleThreadedExecutor
 
     return SingleThreadedExecutor(context=context)

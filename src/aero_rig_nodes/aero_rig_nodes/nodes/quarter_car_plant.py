@@ -31,7 +31,7 @@ from aero_rig_nodes.nodes.common import (
     TOPIC_AERO_LOAD, TOPIC_CORNER_STATE, TOPIC_POST_STATE, TOPIC_RIG_EVENTS, ParamSpec, declare, declare_rig_params,
     run_node,
 )
-from aero_rig_nodes.nodes.conversions import fill_corner, stamp, tick_time
+from aero_rig_nodes.nodes.conversions import AERO, POST, encode_corner, tick_time, view_time
 from aero_rig_nodes.nodes.gate import OutputGate
 from aero_rig_nodes.nodes.safety import EventPublisher, InputGuard, Interlock
 from aero_rig_nodes.nodes.timing import TickBuffer
@@ -77,9 +77,10 @@ class QuarterCarPlant(Node):
         self.aero_guard = InputGuard(TOPIC_AERO_LOAD, ("steady_force_n", "circulatory_force_n"),
                                      {"steady_force_n": p["max_aero_force_n"],
                                       "circulatory_force_n": p["max_aero_force_n"]})
-        self.create_subscription(PostState, TOPIC_POST_STATE, self._on_post, depth)
+        # Tick inputs arrive as raw CDR and are decoded with a precompiled struct (cdr.py).
+        self.create_subscription(PostState, TOPIC_POST_STATE, self._on_post, depth, raw=True)
         if self.aero:
-            self.create_subscription(AeroLoad, TOPIC_AERO_LOAD, self._on_aero, depth)
+            self.create_subscription(AeroLoad, TOPIC_AERO_LOAD, self._on_aero, depth, raw=True)
         self.create_subscription(RigEvent, TOPIC_RIG_EVENTS, self._on_event, 100)
         self.profile_complete = False
         self.interlocks = [
@@ -88,7 +89,7 @@ class QuarterCarPlant(Node):
         ]
         self.gate = OutputGate(self, self.pub_corner, list(p["wait_for_nodes"]) if self.aero else
                                [n for n in p["wait_for_nodes"] if n != "aero_load"])
-        self.msg = CornerState(corner=p["corner"])
+        self.corner_id = p["corner"]
         self.k = 0                      # next corner tick to publish
         self.tick_target: tuple[int, object] | None = None  # (k, Future) for in-process runs
         self.last_road_m = self.held_road_m = 0.0    # last used / last valid inputs
@@ -104,14 +105,16 @@ class QuarterCarPlant(Node):
     # -- inputs ---------------------------------------------------------------------
     # A rejected message still fills its tick, with the last valid value held, so
     # lockstep goes on and nothing non-finite or out of range reaches the model.
-    def _on_post(self, msg: PostState) -> None:
-        if self.post_guard.accept(msg, self.events):
+    def _on_post(self, raw: bytes) -> None:
+        msg = POST.decode(raw)
+        if self.post_guard.accept(msg, self.events, view_time(msg)):
             self.held_road_m = msg.displacement_m
         self.posts.put(msg.seq, self.held_road_m)
         self._advance()
 
-    def _on_aero(self, msg: AeroLoad) -> None:
-        if self.aero_guard.accept(msg, self.events):
+    def _on_aero(self, raw: bytes) -> None:
+        msg = AERO.decode(raw)
+        if self.aero_guard.accept(msg, self.events, view_time(msg)):
             self.held_force_n = msg.steady_force_n + msg.circulatory_force_n - self.trim_steady_n
         self.loads.put(msg.seq, self.held_force_n)
         self._advance()
@@ -150,13 +153,13 @@ class QuarterCarPlant(Node):
 
     def _publish(self, core, road_m: float, force_n: float) -> None:
         k = self.k
-        self.pub_corner.publish(fill_corner(self.msg, k, self.dt_ns, road_m, core, force_n))
+        self.pub_corner.publish(encode_corner(k, self.dt_ns, self.corner_id, road_m, core, force_n))
         every = self.settings["clock_every_ticks"]
         if every and k % every == 0:
             self.pub_clock.publish(Clock(clock=tick_time(k, self.dt_ns)))
         for lock, value in zip(self.interlocks, (core.suspension_compression_m, core.tire_load_N)):
             if lock is not None:
-                lock.check(value, self.events, self.msg.header.stamp)
+                lock.check(value, self.events, lambda: tick_time(k, self.dt_ns))
         self.k += 1
         if self.tick_target is not None and self.k >= self.tick_target[0]:
             self.tick_target[1].set_result(self.k)
@@ -189,10 +192,9 @@ class QuarterCarPlant(Node):
             if self.aero and not self.loads.has(self.k - 1):
                 need.append(f"{TOPIC_AERO_LOAD} seq {self.k - 1}")
             missing = " and ".join(need)
-        msg = RigEvent()
-        stamp(msg, self.k, self.dt_ns)
         self.events.publish(RigEvent.SEVERITY_FAULT, "input_timeout",
-                            f"tick {self.k} waiting {waited:.1f} s for {missing}", stamp=msg.header.stamp,
+                            f"tick {self.k} waiting {waited:.1f} s for {missing}",
+                            stamp=tick_time(self.k, self.dt_ns),
                             value=waited, limit=self.settings["input_timeout_s"])
         self._timeout_reported = True
 

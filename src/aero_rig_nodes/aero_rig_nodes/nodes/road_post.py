@@ -21,7 +21,7 @@ from rclpy.node import Node
 from aero_rig_nodes.nodes.common import (
     TOPIC_CORNER_STATE, TOPIC_POST_STATE, TOPIC_RIG_EVENTS, ParamSpec, declare, run_node,
 )
-from aero_rig_nodes.nodes.conversions import fill_post, seq_from_cdr, stamp
+from aero_rig_nodes.nodes.conversions import CORNER, encode_post, tick_time
 from aero_rig_nodes.nodes.gate import OutputGate
 from aero_rig_nodes.nodes.safety import EventPublisher, Interlock
 from aero_rig_nodes.nodes.drive import load_drive_file
@@ -76,7 +76,7 @@ class RoadPost(Node):
         # Flow control needs only the tick index: take raw CDR, skip deserialisation.
         self.create_subscription(CornerState, TOPIC_CORNER_STATE, self._on_corner, 10, raw=True)
         self.create_subscription(RigEvent, TOPIC_RIG_EVENTS, self._on_event, 100)
-        self.msg = PostState(corner=p["corner"])
+        self.corner_id = p["corner"]
         self.k = 0
         self.plant_seq = -1
         self.hold = False
@@ -120,17 +120,15 @@ class RoadPost(Node):
             disp, vel, acc, saturated = self.actuator.step(cmd)
             self.saturated_ticks += saturated
         mode = PostState.MODE_HOLD if self.hold else PostState.MODE_RUN
-        self.pub.publish(fill_post(self.msg, k, self.dt_ns, mode, disp, vel, acc, cmd))
+        self.pub.publish(encode_post(k, self.dt_ns, self.corner_id, mode, disp, vel, acc, cmd))
         for lock, value in zip(self.interlocks, (disp, vel)):
-            if lock.check(value, self.events, self.msg.header.stamp):
+            if lock.check(value, self.events, lambda: tick_time(k, self.dt_ns)):
                 self.hold = True
         self.k += 1
         if self.k == self.n_ticks:
-            ev = RigEvent()
-            stamp(ev, self.k, self.dt_ns)
             self.events.publish(RigEvent.SEVERITY_INFO, "profile_complete",
                                 f"{self.settings['profile']} profile complete after {self.n_ticks} ticks "
-                                f"({self.saturated_ticks} saturated)", stamp=ev.header.stamp)
+                                f"({self.saturated_ticks} saturated)", stamp=tick_time(self.k, self.dt_ns))
 
     def _pump(self) -> None:
         """Lockstep: publish every tick the window allows."""
@@ -149,7 +147,7 @@ class RoadPost(Node):
 
     # -- inputs -------------------------------------------------------------------------
     def _on_corner(self, raw: bytes) -> None:
-        self.plant_seq = max(self.plant_seq, seq_from_cdr(raw))
+        self.plant_seq = max(self.plant_seq, CORNER.decode(raw).seq)
         if self.settings["timing"] == "lockstep":
             self._pump()
 

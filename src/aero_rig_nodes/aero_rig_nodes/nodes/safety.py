@@ -62,9 +62,13 @@ class Interlock:
         return value < self.limit if self.lower_bound else abs(value) > self.limit
 
     def check(self, value: float, events: EventPublisher, stamp) -> bool:
-        """True if this call trips the interlock (first violation only)."""
+        """True if this call trips the interlock (first violation only).
+
+        `stamp` is a builtin_interfaces/Time or a callable giving one (built only on a trip).
+        """
         if self.tripped or not self.violated(value):
             return False
+        stamp = stamp() if callable(stamp) else stamp
         self.tripped = True
         relation = "below" if self.lower_bound else "beyond"
         events.publish(RigEvent.SEVERITY_TRIP, self.code,
@@ -93,12 +97,13 @@ class InputGuard:
                 return f"{self.topic}.{name} = {value:.6g} beyond +/-{bound:.6g}"
         return None
 
-    def accept(self, msg, events: EventPublisher) -> bool:
+    def accept(self, msg, events: EventPublisher, stamp) -> bool:
+        """True if `msg` (a message or a decoded view) may be used; else report it."""
         why = self.reason(msg)
         if why is None:
             return True
         self.rejected += 1
         events.publish(RigEvent.SEVERITY_WARN, "rejected_input",
                        f"rejected {why} (seq {getattr(msg, 'seq', '?')}); not integrated, "
-                       f"{self.rejected} rejected so far", stamp=msg.header.stamp)
+                       f"{self.rejected} rejected so far", stamp=stamp)
         return False
