@@ -76,3 +76,24 @@ def test_lockstep_runs_are_bit_identical_across_executors(rig_graph):
     b = _sprung(_step_graph(rig_graph, aero=True, executor="single"), n=300)
     assert np.array_equal(a, b)
 
+
+
+def test_test_sequence_segments_drive_the_post_continuously(rig_graph):
+    from aero_rig_nodes.physics.road import sequence_profile, sine_profile, step_profile
+
+    segs = ["step amplitude_m=0.01 duration_s=0.3", "sine amplitude_m=0.002 frequency_hz=4 duration_s=0.2"]
+    graph = rig_graph(aero=True, post={**IDEAL_POST, "segments": segs})
+    assert graph.post.n_ticks == 500
+    _sprung(graph, n=500)
+    road = np.array([c.road_disp_m for c in sorted(graph.corners, key=lambda c: c.seq)[1:501]])
+    expected = sequence_profile([(0.3, lambda t: step_profile(t, 0.01)),
+                                 (0.2, lambda t: sine_profile(t, 0.002, 4.0))])(np.arange(500) * DT)
+    assert np.allclose(road, expected, atol=1e-15)
+
+
+def test_bad_segment_is_refused_naming_it(ros_context):
+    from aero_rig_nodes.nodes.graph import overrides
+    from aero_rig_nodes.nodes.road_post import RoadPost
+
+    with pytest.raises(ValueError, match="segments: 'step heigth=3'"):
+        RoadPost(context=ros_context, parameter_overrides=overrides({"segments": ["step heigth=3"]}))

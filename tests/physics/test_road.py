@@ -105,3 +105,16 @@ def test_acceleration_limit_bounds_velocity_change():
 
 def test_step_profile_starts_at_its_time():
     assert list(step_profile(np.array([-0.1, 0.0, 0.2]), 0.01, 0.0)) == [0.0, 0.01, 0.01]
+
+
+def test_sequence_continues_each_segment_from_the_last_ones_end():
+    from aero_rig_nodes.physics.road import sequence_profile
+
+    step = (1.0, lambda t: step_profile(t, 0.01, 0.0))
+    sine = (2.0, lambda t: 0.002 * np.sin(2 * np.pi * 3.0 * t))
+    prof = sequence_profile([step, sine])
+    t = np.array([0.0, 0.5, 1.0, 1.0 + 1 / 12, 3.0, 10.0])
+    expected = [0.01, 0.01, 0.01, 0.012, 0.01 + 0.002 * np.sin(2 * np.pi * 6.0), 0.01 + 0.002 * np.sin(2 * np.pi * 6.0)]
+    assert np.allclose(prof(t), expected, atol=1e-15)
+    with pytest.raises(ValueError, match="must all be > 0"):
+        sequence_profile([(0.0, sine[1])])

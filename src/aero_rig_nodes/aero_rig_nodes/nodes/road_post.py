@@ -50,6 +50,8 @@ PARAMS = (
     ParamSpec("servo_time_constant_s", 0.0, "first-order servo lag (0: ideal)", "s", 0.0, 10.0),
     ParamSpec("interlock_stroke_m", 0.08, "interlock: |post displacement| trip level", "m", 0.0, 1.0),
     ParamSpec("interlock_velocity_mps", 1.5, "interlock: |post velocity| trip level", "m/s", 0.0, 100.0),
+    ParamSpec("segments", [""], "test sequence: 'profile key=value ...' per segment, each continuing "
+              "from the last one's end (empty: the single profile above)"),
     ParamSpec("window_ticks", 8, "lockstep lead over the plant", "", 1, 100000),
     ParamSpec("wait_for_nodes", ["quarter_car_plant"], "nodes that must subscribe to post_state first"),
 )
@@ -64,8 +66,8 @@ class RoadPost(Node):
         self.settings = p
         self.dt_ns = round(1e9 / p["rate_hz"])
         self.dt_s = self.dt_ns * 1e-9
-        self.n_ticks = int(round(p["duration_s"] / self.dt_s))
-        self.profile = self._profile(p)
+        self.profile, duration_s = self._sequence(p)
+        self.n_ticks = int(round(duration_s / self.dt_s))
         self.actuator = road.PostActuator(self.dt_s, p["stroke_limit_m"], p["velocity_limit_mps"],
                                           p["acceleration_limit_mps2"], p["servo_time_constant_s"])
         self.events = EventPublisher(self)
@@ -84,6 +86,17 @@ class RoadPost(Node):
         self._block_start, self._block = -1, np.empty(0)
         if p["timing"] == "lockstep":
             self.create_timer(0.02, self._pump)
+
+    def _sequence(self, p) -> tuple:
+        """(profile, total duration): one profile, or the `segments` test sequence."""
+        specs = [s for s in p["segments"] if s.strip()]
+        if not specs:
+            return self._profile(p), p["duration_s"]
+        segments = []
+        for spec in specs:
+            seg = parse_segment(spec, p)
+            segments.append((seg["duration_s"], self._profile({**seg, "start_s": 0.0})))
+        return road.sequence_profile(segments), sum(d for d, _ in segments)
 
     def _profile(self, p):
         """Command displacement as a function of tick times (vectorised)."""
@@ -155,6 +168,25 @@ class RoadPost(Node):
         if msg.severity >= RigEvent.SEVERITY_TRIP and not self.hold:
             self.hold = True
             self.get_logger().error(f"HOLD: {msg.source} {msg.code}: {msg.text}")
+
+
+def parse_segment(spec: str, defaults: dict) -> dict:
+    """'sweep_log amplitude_m=0.002 duration_s=20' -> the post's parameters for that segment.
+
+    Unknown keys and values of the wrong type are errors naming the segment.
+    """
+    kind, *pairs = spec.split()
+    seg = {**defaults, "profile": kind}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        if not sep or key not in defaults or key in ("segments", "timing", "rate_hz"):
+            raise ValueError(f"parameter segments: {spec!r}: {pair!r} is not key=value of a profile parameter")
+        kind_of = type(defaults[key])
+        try:
+            seg[key] = kind_of(float(text)) if kind_of in (int, float) else text
+        except ValueError as err:
+            raise ValueError(f"parameter segments: {spec!r}: {key} = {text!r} is not a number") from err
+    return seg
 
 
 def main(args=None) -> int:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 from scipy.signal import chirp
@@ -162,3 +163,34 @@ class PostActuator:
         self.acc_mps2 = (new_vel - self.vel_mps) / dt
         self.disp_m, self.vel_mps = new_disp, new_vel
         return self.disp_m, self.vel_mps, self.acc_mps2, saturated
+
+
+def sequence_profile(segments: list[tuple[float, Callable[[np.ndarray], np.ndarray]]]) -> Callable:
+    """Profiles one after another, each relative to where the last one ended.
+
+    ``segments`` are (duration_s, profile(t_in_segment)) pairs. Segment i adds to the
+    end value of segment i-1, so a 10 mm step followed by a sweep sweeps around
+    10 mm: the post never jumps between segments. After the last segment its end
+    value holds.
+    """
+    if not segments:
+        raise ValueError("a sequence needs at least one segment")
+    durations = np.array([d for d, _ in segments], dtype=float)
+    if np.any(durations <= 0):
+        raise ValueError(f"segment durations {durations.tolist()} must all be > 0 s")
+    starts = np.concatenate([[0.0], np.cumsum(durations)[:-1]])
+    offsets = [0.0]
+    for (duration, fn) in segments[:-1]:
+        offsets.append(offsets[-1] + float(fn(np.array([duration]))[0]))
+
+    def profile(t_s: np.ndarray) -> np.ndarray:
+        t = np.asarray(t_s, dtype=float)
+        idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(segments) - 1)
+        out = np.zeros_like(t)
+        for i in np.unique(idx):
+            sel = idx == i
+            local = np.minimum(t[sel] - starts[i], durations[i])
+            out[sel] = offsets[i] + segments[i][1](local)
+        return out
+
+    return profile
