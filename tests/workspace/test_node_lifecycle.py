@@ -39,12 +39,13 @@ def test_node_starts_and_stops_cleanly(procs, ros_context, executable, sig):
 
 @pytest.mark.parametrize("executable,override", [
     ("road_post", "rate_hz:=-5.0"),
-    ("quarter_car_plant", "sprung_mass_kg:=0.0"),
+    ("quarter_car_plant", "quarter_car.sprung_mass_kg:=0.0"),
+    ("aero_load", "wing.chord_m:=-0.2"),
     ("aero_load", "air_speed_mps:=nan"),
 ])
 def test_invalid_parameter_exits_nonzero_naming_it(procs, executable, override):
     proc = procs.start(["ros2", "run", "aero_rig_nodes", executable, "--ros-args", "-p", override])
-    proc.wait(timeout=60)
+    proc.wait(timeout=30)
     err = proc.stderr.read()
     assert proc.returncode == 2, err
     assert override.split(":=")[0] in err
