@@ -151,7 +151,9 @@ def run(args: argparse.Namespace) -> int:
                 print(f"[bringup] error: test sequence not complete after {args.timeout:g} s "
                       f"(plant at tick {monitor.last_seq})", file=sys.stderr)
                 return 1
-        while time.monotonic() - monitor.last_tick_wall < 0.5:  # let the plant finish its last ticks
+        # Lockstep: let the plant finish its last ticks. Real time: the plant ticks on
+        # (holding the last road) until stopped, so just stop it.
+        while args.timing == "lockstep" and time.monotonic() - monitor.last_tick_wall < 0.5:
             monitor.spin(0.05)
         print(f"[bringup] test sequence complete: plant reached tick {monitor.last_seq} "
               f"in {time.monotonic() - started:.1f} s", flush=True)

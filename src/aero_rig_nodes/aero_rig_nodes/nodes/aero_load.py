@@ -74,7 +74,7 @@ class AeroLoader(Node):
         self.last_seq = -1
         self.held = (0.0, 0.0)          # last valid (heave velocity, acceleration)
         self.pending: list[bytes] = []
-        self.create_timer(0.02, self._flush)
+        self._flush_timer = self.create_timer(0.02, self._flush)  # only until the gate opens
 
     def _build_filter(self, wing) -> DiscreteAeroFilter:
         p = self.settings
@@ -99,10 +99,14 @@ class AeroLoader(Node):
         self._flush()
 
     def _flush(self) -> None:
-        if self.pending and self.gate.ready():
-            for out in self.pending:
-                self.pub.publish(out)
-            self.pending.clear()
+        if not self.gate.ready():
+            return
+        if self._flush_timer is not None:
+            self._flush_timer.cancel()
+            self._flush_timer = None
+        for out in self.pending:
+            self.pub.publish(out)
+        self.pending.clear()
 
     # -- run-time air speed -----------------------------------------------------------
     def set_air_speed(self, speed_mps: float) -> None:

@@ -8,12 +8,14 @@ known type are subscribed at once; any other topic when the graph shows its type
 (polled every ``discovery_period_s``), with reliability/durability matching the
 publishers', like rosbag2.
 
-Stopping: SIGINT/SIGTERM close the bag cleanly (summary, footer, final metadata.yaml).
-After a SIGKILL the bag is readable up to its last complete chunk
-(``bagio.BagReader(path, recover=True)`` or ``bagio.recover_bag``): a chunk is
-written when it reaches ``chunk_size_bytes`` or ``flush_period_s`` after the last one,
-so the loss bound is min(chunk_size_bytes of records, flush_period_s of messages),
-plus what the middleware had not delivered yet.
+Stopping: SIGINT/SIGTERM close the bag cleanly (summary, footer, final metadata.yaml,
+``custom_data`` with the stop reason). After a SIGKILL the bag is readable up to its
+last complete chunk (``bagio.BagReader(path, recover=True)`` or ``bagio.recover_bag``).
+A chunk goes to disk when it reaches ``chunk_size_bytes`` or ``flush_period_s`` after
+the previous one (checked every 0.1 s), so a SIGKILL loses at most the messages of
+the last min(chunk_size_bytes of records, flush_period_s + 0.1 s), plus what the
+middleware had not handed over yet. Measured at 1 kHz (4 topics, defaults 256 KiB /
+0.5 s): the last 0.19-0.60 s before the kill, i.e. at most ~2,400 messages.
 
 Events (rig_events): recording_started, recording_stopped (INFO), bag_write_failed
 (FAULT: recording stops, the file keeps its complete chunks), topic_type_mismatch

@@ -68,15 +68,10 @@ def run_realtime(node: Node, executor) -> None:
     from aero_rig_nodes.nodes.timing import spin_realtime
 
     period = 1.0 / node.settings["rate_hz"]
-    stats = None
-    try:
-        stats = spin_realtime(executor, period, [node.realtime_tick], rclpy.ok)
-    finally:
-        if stats is None:
-            return
-        summary = stats.summary()
-        summary["stale_inputs"] = getattr(node, "stale_inputs", 0)
-        print(json.dumps({"node": node.get_name(), "realtime": summary}), flush=True)
+    stats = spin_realtime(executor, period, [node.realtime_tick], rclpy.ok)
+    summary = stats.summary()
+    summary["stale_inputs"] = getattr(node, "stale_inputs", 0)
+    print(json.dumps({"node": node.get_name(), "realtime": summary}), flush=True)
 
 
 class NodeConfigError(ValueError):

@@ -41,6 +41,8 @@ PARAMS = (
     ParamSpec("sweep_end_hz", 30.0, "sweep end frequency", "Hz", 1e-3, 5000.0),
     ParamSpec("road_class", "C", "ISO 8608 road class A..H (profile random)"),
     ParamSpec("vehicle_speed_mps", 50.0, "speed over the random road", "m/s", 0.1, 150.0),
+    ParamSpec("fade_in_s", 1.0, "random road: raised-cosine fade-in from rest", "s", 0.0, 1e3),
+    ParamSpec("random_band_hz", [0.5, 25.0], "random road: temporal band kept (a post rig's drive band)", "Hz"),
     ParamSpec("seed", 0, "random road seed", "", 0, 2**31 - 1),
     ParamSpec("drive_file", "", "replay: CSV (time_s, road_m) or a bag folder"),
     ParamSpec("drive_topic", "post_state", "replay from a bag: topic whose displacement is replayed"),
@@ -110,8 +112,11 @@ class RoadPost(Node):
             length = p["duration_s"] - t0
             return lambda t: road.sweep_profile(t - t0, amp, p["sweep_start_hz"], p["sweep_end_hz"], length, method)
         if kind == "random":
-            rr = road.RandomRoad(p["road_class"], p["vehicle_speed_mps"], p["seed"])
-            return lambda t: np.where(t >= t0, rr.displacement(t - t0), 0.0)
+            f_lo, f_hi = p["random_band_hz"]
+            speed = p["vehicle_speed_mps"]  # spatial band n = f / V
+            rr = road.RandomRoad(p["road_class"], speed, p["seed"], n_min_cpm=f_lo / speed, n_max_cpm=f_hi / speed)
+            fade = p["fade_in_s"]
+            return lambda t: np.where(t >= t0, rr.displacement(t - t0) * road.fade_in(t - t0, fade), 0.0)
         if kind == "replay":
             time_s, disp_m = load_drive_file(p["drive_file"], p["drive_topic"])
             return lambda t: road.table_profile(t - t0, time_s, disp_m)

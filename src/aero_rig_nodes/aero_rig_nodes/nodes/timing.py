@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from typing import Callable, Generic, Sequence, TypeVar
 
 import numpy as np
+from rclpy.executors import ExternalShutdownException
 
 T = TypeVar("T")
 
@@ -100,6 +101,8 @@ def spin_realtime(executor, period_s: float, ticks: Sequence[Callable[[], None]]
             if behind > 0:  # skip deadlines we can no longer meet
                 stats.skipped += behind
                 deadline += behind * period_s
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass  # SIGINT/SIGTERM ends the run; the statistics so far are the result
     finally:
         if gc_was_enabled:
             gc.enable()

@@ -194,3 +194,13 @@ def sequence_profile(segments: list[tuple[float, Callable[[np.ndarray], np.ndarr
         return out
 
     return profile
+
+
+def fade_in(t_s: np.ndarray, duration_s: float) -> np.ndarray:
+    """Raised-cosine ramp 0 -> 1 over duration_s (1 after it): a random road starts
+    from rest instead of jumping to its first value (a post would hit its limits)."""
+    t = np.asarray(t_s, dtype=float)
+    if duration_s <= 0:
+        return np.ones_like(t)
+    x = np.clip(t / duration_s, 0.0, 1.0)
+    return 0.5 * (1.0 - np.cos(np.pi * x))
