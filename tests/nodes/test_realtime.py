@@ -10,6 +10,7 @@ import pytest
 
 from aero_rig_nodes.nodes.timing import LoopStats, spin_realtime
 
+from support.procs import wait_for_node
 from support.rig import IDEAL_POST
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(90)]
@@ -39,10 +40,11 @@ def test_loop_stats_summary_from_known_start_times():
     assert s["period_max_ms"] == pytest.approx(2.5) and s["deadline_miss_fraction"] == pytest.approx(0.2)
 
 
-def test_realtime_node_process_prints_its_statistics_on_sigint(procs):
+def test_realtime_node_process_prints_its_statistics_on_sigint(procs, ros_context):
     proc = procs.start(["ros2", "run", "aero_rig_nodes", "quarter_car_plant", "--ros-args",
                         "-p", "timing:=realtime", "-p", "aero_enabled:=false", "-p", "rate_hz:=250.0"])
-    time.sleep(3.0)
+    assert wait_for_node(ros_context, "quarter_car_plant")
+    time.sleep(1.0)
     assert procs.stop(proc, signal.SIGINT) == 0
     lines = [json.loads(line) for line in proc.stdout.read().splitlines() if line.startswith("{")]
     assert lines and lines[-1]["node"] == "quarter_car_plant"

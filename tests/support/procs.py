@@ -97,3 +97,14 @@ def wait_for(condition, timeout_s: float, poll_s: float = 0.05) -> bool:
             return True
         time.sleep(poll_s)
     return condition()
+
+
+def wait_for_node(context, name: str, timeout_s: float = 30.0) -> bool:
+    """True once a node called `name` is on the DDS graph (seen from `context`)."""
+    import rclpy
+
+    node = rclpy.create_node(f"watch_{name}_{os.getpid()}", context=context)
+    try:
+        return wait_for(lambda: name in {n for n, _ in node.get_node_names_and_namespaces()}, timeout_s, 0.1)
+    finally:
+        node.destroy_node()

@@ -2,35 +2,22 @@
 from __future__ import annotations
 
 import signal
-import time
 
 import pytest
+
+from support.procs import wait_for_node
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(120)]
 
 NODES = ["road_post", "quarter_car_plant", "aero_load", "bag_logger"]
 
 
-def _wait_for_node(context, name: str, timeout_s: float = 30.0) -> bool:
-    import rclpy
-
-    node = rclpy.create_node(f"watch_{name}", context=context)
-    try:
-        end = time.monotonic() + timeout_s
-        while time.monotonic() < end:
-            if name in {n for n, _ in node.get_node_names_and_namespaces()}:
-                return True
-            time.sleep(0.1)
-        return False
-    finally:
-        node.destroy_node()
-
-
 @pytest.mark.parametrize("executable", NODES)
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_node_starts_and_stops_cleanly(procs, ros_context, executable, sig):
-    proc = procs.start(["ros2", "run", "aero_rig_nodes", executable])
-    assert _wait_for_node(ros_context, executable), proc.stderr.read() if proc.poll() is not None else ""
+def test_node_starts_and_stops_cleanly(procs, ros_context, executable, sig, tmp_path):
+    extra = ["--ros-args", "-p", f"output_dir:={tmp_path / 'bag'}"] if executable == "bag_logger" else []
+    proc = procs.start(["ros2", "run", "aero_rig_nodes", executable, *extra])
+    assert wait_for_node(ros_context, executable), proc.stderr.read() if proc.poll() is not None else ""
     code = procs.stop(proc, sig)
     err = proc.stderr.read()
     assert code == 0, err
@@ -41,7 +28,7 @@ def test_node_starts_and_stops_cleanly(procs, ros_context, executable, sig):
     ("road_post", "rate_hz:=-5.0"),
     ("quarter_car_plant", "quarter_car.sprung_mass_kg:=0.0"),
     ("aero_load", "wing.chord_m:=-0.2"),
-    ("aero_load", "air_speed_mps:=nan"),
+    ("aero_load", "wing.air_speed_mps:=nan"),
 ])
 def test_invalid_parameter_exits_nonzero_naming_it(procs, executable, override):
     proc = procs.start(["ros2", "run", "aero_rig_nodes", executable, "--ros-args", "-p", override])

@@ -22,6 +22,7 @@ from rclpy.node import Node
 from std_msgs.msg import Float64
 
 from aero_rig_nodes.nodes.common import (
+    TICK_PUBLISH_DEPTH,
     TOPIC_AERO_LOAD, TOPIC_AIR_SPEED, TOPIC_CORNER_STATE, ParamSpec, declare, declare_rig_params,
     run_node,
 )
@@ -62,7 +63,7 @@ class AeroLoader(Node):
 
         depth = p["queue_depth"]
         self.events = EventPublisher(self)
-        self.pub = self.create_publisher(AeroLoad, TOPIC_AERO_LOAD, depth)
+        self.pub = self.create_publisher(AeroLoad, TOPIC_AERO_LOAD, TICK_PUBLISH_DEPTH)
         self.gate = OutputGate(self, self.pub, list(p["wait_for_nodes"]))
         self.guard = InputGuard(TOPIC_CORNER_STATE, ("sprung_vel_mps", "sprung_acc_mps2"),
                                 {"sprung_vel_mps": p["max_heave_vel_mps"]})

@@ -22,6 +22,9 @@ TOPIC_CORNER_STATE = "corner_state"
 TOPIC_AERO_LOAD = "aero_load"
 TOPIC_RIG_EVENTS = "rig_events"
 TOPIC_AIR_SPEED = "air_speed"
+# Publisher history for tick topics: a reliable writer overwrites samples a slow
+# reader (the bag logger) has not acknowledged once its history is full.
+TICK_PUBLISH_DEPTH = 1000
 
 
 # Keys of the shared rig params file (`/**` section): for whichever node declares them.

@@ -28,6 +28,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from aero_rig_nodes.nodes.common import (
+    TICK_PUBLISH_DEPTH,
     TOPIC_AERO_LOAD, TOPIC_CORNER_STATE, TOPIC_POST_STATE, TOPIC_RIG_EVENTS, ParamSpec, declare, declare_rig_params,
     run_node,
 )
@@ -69,7 +70,7 @@ class QuarterCarPlant(Node):
 
         depth = p["queue_depth"]
         self.events = EventPublisher(self)
-        self.pub_corner = self.create_publisher(CornerState, TOPIC_CORNER_STATE, depth)
+        self.pub_corner = self.create_publisher(CornerState, TOPIC_CORNER_STATE, TICK_PUBLISH_DEPTH)
         self.pub_clock = self.create_publisher(Clock, "/clock", 10)
         self.posts: TickBuffer[float] = TickBuffer(depth)
         self.loads: TickBuffer[float] = TickBuffer(depth)

@@ -19,6 +19,7 @@ from aero_rig_msgs.msg import CornerState, PostState, RigEvent
 from rclpy.node import Node
 
 from aero_rig_nodes.nodes.common import (
+    TICK_PUBLISH_DEPTH,
     TOPIC_CORNER_STATE, TOPIC_POST_STATE, TOPIC_RIG_EVENTS, ParamSpec, declare, run_node,
 )
 from aero_rig_nodes.nodes.conversions import CORNER, encode_post, tick_time
@@ -73,7 +74,7 @@ class RoadPost(Node):
         self.actuator = road.PostActuator(self.dt_s, p["stroke_limit_m"], p["velocity_limit_mps"],
                                           p["acceleration_limit_mps2"], p["servo_time_constant_s"])
         self.events = EventPublisher(self)
-        self.pub = self.create_publisher(PostState, TOPIC_POST_STATE, max(10, 2 * p["window_ticks"]))
+        self.pub = self.create_publisher(PostState, TOPIC_POST_STATE, TICK_PUBLISH_DEPTH)
         self.gate = OutputGate(self, self.pub, list(p["wait_for_nodes"]))
         self.interlocks = (Interlock("post_stroke", "post displacement [m]", p["interlock_stroke_m"]),
                            Interlock("post_velocity", "post velocity [m/s]", p["interlock_velocity_mps"]))
