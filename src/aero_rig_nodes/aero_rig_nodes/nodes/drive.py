@@ -42,10 +42,19 @@ def _from_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _from_bag(path: Path, topic: str) -> tuple[np.ndarray, np.ndarray]:
-    from aero_rig_nodes.bagio import read_topic_arrays
+    from aero_rig_nodes.bagio import BagError, read_arrays
 
     field = {"post_state": "displacement_m", "corner_state": "road_disp_m"}.get(topic.strip("/"))
     if field is None:
         raise ValueError(f"parameter drive_topic = {topic!r}: must be post_state or corner_state")
-    arrays = read_topic_arrays(path, topic)
-    return arrays["time_s"] - arrays["time_s"][0], arrays[field]
+    name = "/" + topic.strip("/")
+    try:
+        rows = read_arrays(path, [name])[name]
+    except BagError as err:
+        raise ValueError(f"parameter drive_file: {err}") from err
+    if rows.size < 2:
+        raise ValueError(f"parameter drive_file = {str(path)!r}: {name} has {rows.size} messages, need >= 2")
+    time_s = (rows["stamp_ns"] - rows["stamp_ns"][0]) * 1e-9
+    if field == "road_disp_m":  # CornerState k holds the road of tick k-1
+        time_s = time_s - (time_s[1] - time_s[0])
+    return time_s, rows[field]
