@@ -131,6 +131,7 @@ def to_yaml(msg, indent: int = 0) -> str:
 def cmd_topic_echo(args: argparse.Namespace) -> int:
     import time
 
+    from rclpy.executors import ExternalShutdownException
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
     graph = _Graph(0.0)
@@ -156,6 +157,8 @@ def cmd_topic_echo(args: argparse.Namespace) -> int:
         while limit is None or count[0] < limit:
             graph.rclpy.spin_once(node, timeout_sec=0.1)
     except KeyboardInterrupt:
+        pass
+    except ExternalShutdownException:  # SIGTERM (rclpy's handler shut the context down)
         pass
     finally:
         graph.close()
