@@ -92,3 +92,13 @@ def test_loop_without_aero_feedback_is_just_the_plant() -> None:
     plant = DiscreteQuarterCar.from_params(RIG, dt)
     assert sysd.nstates == 6
     assert not np.allclose(np.asarray(sysd.A)[:4, :4], plant.matrices[0])
+
+
+def test_static_tire_load_has_the_steady_downforce_only_with_the_wing():
+    from aero_rig_nodes.physics import DiscreteQuarterCar, RigParams, steady_downforce_N
+
+    rig = RigParams.paper()
+    weight = rig.gravity_mps2 * (rig.quarter_car.sprung_mass_kg + rig.quarter_car.unsprung_mass_kg)
+    assert DiscreteQuarterCar.from_params(rig, 1e-3, with_wing_mass=False).static_tire_load_N == pytest.approx(weight)
+    assert DiscreteQuarterCar.from_params(rig, 1e-3).static_tire_load_N == pytest.approx(
+        weight + steady_downforce_N(rig.wing))

@@ -22,13 +22,15 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import AnalysisError
+
 REQUIRED = ("time_s", "road_m", "sprung_m", "unsprung_m")
 OPTIONAL = ("tire_force_N", "aero_force_N", "sprung_acc_mps2", "speed_mps")
 # A constant rate: every step within this fraction of the median step.
 RATE_TOLERANCE = 1e-3
 
 
-class MeasuredDataError(ValueError):
+class MeasuredDataError(AnalysisError):
     """A measured-data file that cannot be used; the message names file and problem."""
 
 
@@ -63,8 +65,12 @@ class MeasuredRecord:
         return int(self.time_s.size)
 
 
-def validate(time_s: np.ndarray, channels: dict[str, np.ndarray], source: str) -> MeasuredRecord:
-    """Check a record against the contract; return it or raise MeasuredDataError."""
+def validate(time_s: np.ndarray, channels: dict[str, np.ndarray], source: str, *,
+             meta: dict[str, object] | None = None) -> MeasuredRecord:
+    """Check a record against the contract; return it or raise MeasuredDataError.
+
+    ``meta`` travels with the record (e.g. where a bag's zero and road hold came from).
+    """
     missing = [c for c in REQUIRED[1:] if c not in channels]
     if missing:
         raise MeasuredDataError(f"{source}: missing required column(s): {', '.join(missing)}")
@@ -84,7 +90,11 @@ def validate(time_s: np.ndarray, channels: dict[str, np.ndarray], source: str) -
         row = int(np.argmax(np.abs(steps - median))) + 2
         raise MeasuredDataError(f"{source}: time_s is not at a constant rate (step {steps[row - 2]:.6g} s "
                                 f"at data row {row} vs median {median:.6g} s)")
-    return MeasuredRecord(time_s, channels, source)
+    unknown = [c for c in channels if c not in REQUIRED + OPTIONAL]
+    if unknown:
+        raise MeasuredDataError(f"{source}: unknown channel(s) {', '.join(unknown)}; "
+                                f"allowed: {', '.join(REQUIRED[1:] + OPTIONAL)}")
+    return MeasuredRecord(time_s, channels, source, dict(meta or {}))
 
 
 def load_csv(path: str | Path) -> MeasuredRecord:
@@ -101,6 +111,8 @@ def load_csv(path: str | Path) -> MeasuredRecord:
         raise MeasuredDataError(f"{path}: empty file (no header row)") from err
     except (UnicodeDecodeError, csv.Error) as err:
         raise MeasuredDataError(f"{path}: not a readable CSV: {err}") from err
+    except OSError as err:  # a folder, no permission, I/O error
+        raise MeasuredDataError(f"{path}: cannot be read: {err.strerror or err}") from err
     if "time_s" not in header:
         raise MeasuredDataError(f"{path}: missing required column(s): time_s (header: {', '.join(header)})")
     unknown = [h for h in header if h not in REQUIRED + OPTIONAL]

@@ -84,7 +84,9 @@ class DiscreteQuarterCar:
             sysc = quarter_car_ss(qc, wing, internal_aero)
         else:
             sysc = mechanical_ss(qc, wing if with_wing_mass else None)
-        return cls(sysc, dt_s, static_tire_load_N(rig))
+        # Without the wing there is no steady downforce in the static tyre load either.
+        wing_on = internal_aero is not None or with_wing_mass
+        return cls(sysc, dt_s, static_tire_load_N(rig, with_downforce=wing_on))
 
     @property
     def matrices(self) -> tuple[NDArray[np.float64], ...]:

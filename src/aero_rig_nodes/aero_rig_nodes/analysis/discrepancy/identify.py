@@ -1,0 +1,496 @@
+"""Trace a residual to the effects the model lacks: screen, refine, select (issue 6).
+
+1. **Baseline**: simulate the nominal model (``physics.effects.EffectSimulator``, the
+   Theodorsen aero closed inside) on the measured road; residual per channel, weighted
+   by each channel's sensor noise (``residual.noise_sigma``), a constant offset per
+   channel (sensor zero) fitted on the fit segment. Cost J = sum (r / sigma)^2.
+2. **Screen** (equation-error-like, SINDy-style): for every library effect, its force
+   regressors are evaluated on the current model's signals, pushed through the
+   model's linear part (``force_response``) and fitted to the residual by linear least
+   squares (nonlinear parameters such as a bump-stop gap or a lag on a grid). Cheap.
+3. **Refine** the best few by output error: ``scipy.optimize.least_squares`` on the
+   full simulation (within the physical bounds) over the fit segment.
+4. **Pairs**: pairs of the top singles and the best single plus the best re-screened
+   additions, refined jointly.
+5. **Select** on the held-out segment (the last ``1 - fit_fraction`` of the record).
+
+Selection rule (``SelectionRule``): the residual is *noise-like* when its held-out
+excess ratio X = J / (N n_channels) - 1 <= ``noise_excess`` (RMS within ~2.5 % of the
+noise). A model M is accepted over its parent P (nominal, or the single inside a
+pair) only if on the held-out segment (a) dJ = J(P) - J(M) exceeds the 99.9 % chi-square
+quantile for the added parameters times the residual's autocorrelation inflation
+N / N_eff (a likelihood-ratio test that does not take correlated residuals for
+independent samples), (b) dJ is at least ``min_gain`` of P's excess (practical
+significance), (c) no fitted parameter sits on a bound and every fitted parameter is
+``min_t`` standard errors from zero. The smallest accepted model wins; a larger one only
+if it is accepted over it. Effects are *claimed* only when the selected model removes
+at least ``claim_fraction`` of the baseline's held-out excess; otherwise the answer is
+"unexplained residual" with its signature. BIC (J + k ln N_eff, fit segment) is reported.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import optimize, stats
+
+from ...physics.effects import (MODEL_OUTPUTS, REGISTRY, Effect, EffectSet, EffectSimulator,
+                                Forces, Signals, road_velocity, run_batch)
+from ...physics.effects.parameter_errors import ParameterErrorEffect
+from ...physics.params import RigParams
+from ..measured import MeasuredRecord
+from .residual import ChannelResidual, analyse_channel, autocorrelation, noise_sigma
+
+__all__ = ["Channel", "CHANNELS", "SelectionRule", "ModelFit", "Identification", "Problem", "identify"]
+
+Progress = Callable[[str], None]
+
+
+@dataclass(frozen=True)
+class Channel:
+    """A measured channel and the model output it is compared with."""
+
+    name: str
+    column: str     # MeasuredRecord channel
+    output: str     # MODEL_OUTPUTS name
+    unit: str
+
+
+CHANNELS = (Channel("sprung", "sprung_m", "sprung_disp_m", "m"),
+            Channel("unsprung", "unsprung_m", "unsprung_disp_m", "m"),
+            Channel("tire_load", "tire_force_N", "tire_load_change_N", "N"),
+            Channel("aero_force", "aero_force_N", "aero_force_N", "N"),
+            Channel("sprung_acc", "sprung_acc_mps2", "sprung_acc_mps2", "m/s^2"))
+
+
+@dataclass(frozen=True)
+class SelectionRule:
+    """The numbers of the selection rule (module docstring)."""
+
+    noise_excess: float = 0.05
+    significance: float = 1e-3
+    min_gain: float = 0.10
+    claim_fraction: float = 0.9
+    min_t: float = 3.0
+    bound_margin: float = 0.005   # fraction of the range that counts as "on the bound"
+    max_effects: int = 2
+
+
+@dataclass
+class ModelFit:
+    """One candidate model: the effects added to the nominal, its costs and evidence."""
+
+    added: EffectSet
+    j_fit: float
+    j_hold: float
+    n_params: int
+    stderr: dict[str, dict[str, float]] = field(default_factory=dict)
+    at_bound: list[str] = field(default_factory=list)
+    stage: str = "refined"
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return self.added.names
+
+
+@dataclass
+class Identification:
+    """Everything ``identify`` found (``report.py`` turns it into text, JSON and YAML)."""
+
+    problem: "Problem"
+    status: str
+    baseline: ModelFit
+    selected: ModelFit
+    screen: list[dict]
+    candidates: list[ModelFit]
+    decisions: list[str]
+    baseline_residuals: dict[str, ChannelResidual]
+    final_residuals: dict[str, ChannelResidual]
+    rule: SelectionRule
+
+
+class Problem:
+    """The record, the nominal model and the cost: fit and held-out segments, weights."""
+
+    def __init__(self, record: MeasuredRecord, rig: RigParams, base: EffectSet | None = None, *,
+                 fit_fraction: float = 0.6, warmup_s: float = 1.0, channels: Sequence[str] | None = None) -> None:
+        self.record, self.base = record, base or EffectSet()
+        self.dt_s = record.dt_s
+        if record.has("speed_mps"):  # the air speed the wing saw (mean; the model is LTI)
+            rig = rig.replace(wing=dataclasses.replace(rig.wing, air_speed_mps=float(np.mean(record["speed_mps"]))))
+        self.rig = rig
+        self.road = np.asarray(record["road_m"], float)
+        self.channels = [c for c in CHANNELS if record.has(c.column) and (channels is None or c.name in channels)]
+        self.y = np.column_stack([record[c.column] for c in self.channels])
+        self.cols = [MODEL_OUTPUTS.index(c.output) for c in self.channels]
+        n = self.road.size
+        start = min(int(round(warmup_s / self.dt_s)), n // 4)
+        split = start + int(round(fit_fraction * (n - start)))
+        self.fit = np.zeros(n, bool)
+        self.hold = np.zeros(n, bool)
+        self.fit[start:split], self.hold[split:] = True, True
+        self.split, self.start = split, start
+        self.sigma = np.ones(len(self.channels))
+        self.n_sims = 0
+
+    # ---- model evaluation ----------------------------------------------------------------
+    def simulator(self, added: EffectSet, substeps: int | None = None) -> EffectSimulator:
+        return EffectSimulator(self.rig, self.base + added, self.dt_s, substeps=substeps)
+
+    def predict(self, added: EffectSet, upto: int | None = None) -> NDArray[np.float64]:
+        self.n_sims += 1
+        return self.simulator(added).run(self.road[:upto]).outputs
+
+    def weighted_residual(self, outputs: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(N', nc) residual / sigma with the fit-segment offsets removed (N' = len(outputs))."""
+        n = outputs.shape[0]
+        r = self.y[:n] - outputs[:, self.cols]
+        fit = self.fit[:n]
+        r = r - r[fit].mean(axis=0)
+        return r / self.sigma
+
+    def costs(self, outputs: NDArray[np.float64]) -> tuple[float, float]:
+        w = self.weighted_residual(outputs)
+        return float(np.sum(w[self.fit] ** 2)), float(np.sum(w[self.hold] ** 2))
+
+    @property
+    def n_fit(self) -> int:
+        return int(self.fit.sum()) * len(self.channels)
+
+    @property
+    def n_hold(self) -> int:
+        return int(self.hold.sum()) * len(self.channels)
+
+    def excess(self, j_hold: float) -> float:
+        return j_hold / self.n_hold - 1.0
+
+    def inflation(self, outputs: NDArray[np.float64], lags: int = 50) -> float:
+        """N / N_eff of the held-out weighted residual (Bartlett: 1 + 2 sum rho_k), >= 1."""
+        w = self.weighted_residual(outputs)[self.hold]
+        infl = [1.0 + 2.0 * float(np.sum(autocorrelation(w[:, i], lags))) for i in range(w.shape[1])]
+        return max(1.0, float(np.average(infl, weights=np.sum(w**2, axis=0) + 1e-12)))
+
+
+# ---- screening ---------------------------------------------------------------------------------
+def _signals(out: NDArray[np.float64], road: NDArray[np.float64], dt: float) -> Signals:
+    col = {name: out[:, i] for i, name in enumerate(MODEL_OUTPUTS)}
+    return Signals(col["sprung_disp_m"], col["unsprung_disp_m"], col["sprung_vel_mps"], col["unsprung_vel_mps"],
+                   road, road_velocity(road, dt), col["sprung_acc_mps2"], col["unsprung_acc_mps2"],
+                   col["aero_circulatory_N"], dt)
+
+
+def _force_matrix(forces: Forces, n: int) -> NDArray[np.float64]:
+    return np.column_stack([np.broadcast_to(np.asarray(f, float), (n,)) for f in forces])
+
+
+def _grid(effect: Effect, sig: Signals) -> list[dict[str, float]]:
+    """Grid points over the effect's fitted nonlinear parameters (defaults elsewhere)."""
+    axes = []
+    for p in effect.parameters:
+        if p.fit and not p.linear:
+            values = effect.screen_grid(p.name, sig)
+            axes.append((p.name, np.linspace(p.lower, p.upper, 9) if values is None else np.asarray(values)))
+    points = []
+    for combo in itertools.product(*[v for _, v in axes]):
+        points.append({name: float(v) for (name, _), v in zip(axes, combo)})
+    return points or [{}]
+
+
+def screen(problem: Problem, current: EffectSet, outputs: NDArray[np.float64],
+           exclude: Sequence[str] = ()) -> list[dict]:
+    """Linearised least-squares fit of every library effect to the current residual."""
+    sim = problem.simulator(current)
+    n = outputs.shape[0]
+    sig = _signals(outputs, problem.road, problem.dt_s)
+    fsig = Signals(*[v[problem.fit] if isinstance(v, np.ndarray) else v for v in sig])
+    w0 = problem.weighted_residual(outputs)
+    fit, hold = problem.fit, problem.hold
+    j0_fit, j0_hold = float(np.sum(w0[fit] ** 2)), float(np.sum(w0[hold] ** 2))
+    rows = []
+    for name, effect in REGISTRY.items():
+        if name in exclude or name in current:
+            continue
+        lin = [p for p in effect.parameters if p.fit and p.linear]
+        best = None
+        for point in _grid(effect, fsig):
+            base_p = {**effect.defaults(), **point, **{p.name: 0.0 for p in lin}}
+            regs = []
+            if lin:
+                for p in lin:
+                    regs.append(_force_matrix(effect.force(sig, {**base_p, p.name: 1.0}), n))
+            else:
+                regs.append(_force_matrix(effect.force(sig, base_p), n))
+            sens = [sim.force_response(f)[:, problem.cols] / problem.sigma for f in regs]
+            # offsets: the response shifts are absorbed by re-estimating the fit-segment mean
+            cols = [s - s[fit].mean(axis=0) for s in sens]
+            if lin:
+                a = np.column_stack([c[fit].ravel() for c in cols])
+                theta, *_ = np.linalg.lstsq(a, w0[fit].ravel(), rcond=None)
+            else:
+                theta = np.array([1.0])
+            bounds = effect.bounds(problem.rig)
+            for i, p in enumerate(lin):
+                theta[i] = float(np.clip(theta[i], *bounds[p.name]))
+            model = sum(t * c for t, c in zip(theta, cols))
+            j_fit = float(np.sum((w0[fit] - model[fit]) ** 2))
+            j_hold = float(np.sum((w0[hold] - model[hold]) ** 2))
+            if best is None or j_fit < best["j_fit"]:
+                params = {**point, **{p.name: float(t) for p, t in zip(lin, theta)}}
+                best = {"name": name, "params": params, "j_fit": j_fit, "j_hold": j_hold,
+                        "gain_fit": j0_fit - j_fit, "gain_hold": j0_hold - j_hold}
+        if best is not None:
+            best["gain_hold_fraction"] = best["gain_hold"] / max(j0_hold - problem.n_hold, 1e-9)
+            rows.append(best)
+    return sorted(rows, key=lambda r: -r["gain_hold"])
+
+
+# ---- output-error refinement ----------------------------------------------------------------
+@dataclass
+class _Free:
+    effect: str
+    param: str
+    lower: float
+    upper: float
+
+
+def _free_params(problem: Problem, names: Sequence[str]) -> list[_Free]:
+    out = []
+    for name in names:
+        effect = REGISTRY[name]
+        bounds = effect.bounds(problem.rig)
+        for p in effect.parameters:
+            if p.fit:
+                out.append(_Free(name, p.name, *bounds[p.name]))
+    return out
+
+
+def _set_from(free: list[_Free], x: NDArray[np.float64], start: EffectSet) -> EffectSet:
+    values: dict[str, dict[str, float]] = {}
+    for f, v in zip(free, x):
+        values.setdefault(f.effect, start.params(f.effect) if f.effect in start else REGISTRY[f.effect].defaults())
+        values[f.effect][f.param] = float(v)
+    out = start
+    for name, vals in values.items():
+        full = {**REGISTRY[name].defaults(), **vals}
+        out = EffectSet._ordered({**out.to_dict(), name: full})
+    return out
+
+
+def refine(problem: Problem, start: EffectSet, *, window_s: float = 8.0, max_nfev: int = 20,
+           progress: Progress | None = None) -> ModelFit:
+    """Output-error fit of all fitted parameters of ``start``'s effects (within bounds)."""
+    free = _free_params(problem, start.names)
+    x0 = np.array([float(np.clip(start.params(f.effect)[f.param], f.lower, f.upper)) for f in free])
+    lo, hi = np.array([f.lower for f in free]), np.array([f.upper for f in free])
+    x0 = np.clip(x0, lo + 1e-6 * (hi - lo), hi - 1e-6 * (hi - lo))
+    nonlinear = bool((problem.base + start).nonlinear())
+    upto = problem.split if not nonlinear else min(problem.split, problem.start + int(round(window_s / problem.dt_s)))
+    fit = problem.fit[:upto]
+    step = 1e-4 * (hi - lo)
+    substeps = problem.simulator(_set_from(free, np.minimum(2.0 * np.abs(x0), hi), start)).substeps
+    cache: dict[bytes, NDArray[np.float64]] = {}
+
+    def sims(xs: Sequence[NDArray[np.float64]]) -> list[NDArray[np.float64]]:
+        models = [EffectSimulator(problem.rig, problem.base + _set_from(free, x, start), problem.dt_s,
+                                  substeps=substeps) for x in xs]
+        problem.n_sims += len(xs)
+        return [r.outputs for r in run_batch(models, problem.road[:upto])]
+
+    def resid_of(out: NDArray[np.float64]) -> NDArray[np.float64]:
+        return problem.weighted_residual(out)[fit].ravel()
+
+    def fun(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        key = x.tobytes()
+        if key not in cache:
+            cache.clear()
+            cache[key] = resid_of(sims([x])[0])
+        return cache[key]
+
+    def jac(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        r0 = fun(x)
+        xs = []
+        for i in range(x.size):
+            xi = x.copy()
+            xi[i] = x[i] + step[i] if x[i] + step[i] <= hi[i] else x[i] - step[i]
+            xs.append(xi)
+        outs = sims(xs)
+        return np.column_stack([(resid_of(o) - r0) / (xi[i] - x[i]) for i, (o, xi) in enumerate(zip(outs, xs))])
+
+    if progress:
+        progress(f"  refining {start.names} ({len(free)} parameters, {upto * problem.dt_s:.0f} s of record)")
+    sol = optimize.least_squares(fun, x0, jac=jac, bounds=(lo, hi), x_scale=np.maximum(hi - lo, 1e-12) * 0.01,
+                                 max_nfev=max_nfev, method="trf")
+    added = _set_from(free, sol.x, start)
+    out = problem.predict(added)
+    j_fit, j_hold = problem.costs(out)
+    infl = problem.inflation(out)
+    dof = max(fit.sum() * len(problem.channels) - len(free), 1)
+    stderr: dict[str, dict[str, float]] = {}
+    try:
+        cov = np.linalg.pinv(sol.jac.T @ sol.jac) * (2 * sol.cost / dof) * infl
+        se = np.sqrt(np.clip(np.diag(cov), 0, None))
+    except np.linalg.LinAlgError:
+        se = np.full(len(free), np.inf)
+    at_bound = []
+    for f, v, s in zip(free, sol.x, se):
+        stderr.setdefault(f.effect, {})[f.param] = float(s)
+        margin = SelectionRule.bound_margin * (f.upper - f.lower)
+        if (v - f.lower < margin and f.lower != REGISTRY[f.effect].defaults()[f.param]) or f.upper - v < margin:
+            at_bound.append(f"{f.effect}.{f.param}")
+    return ModelFit(added, j_fit, j_hold, len(free), stderr, at_bound)
+
+
+# ---- selection ---------------------------------------------------------------------------------
+def _t_ok(model: ModelFit, rule: SelectionRule) -> tuple[bool, str]:
+    for name in model.names:
+        effect = REGISTRY[name]
+        values = model.added.params(name)
+        for p in effect.parameters:
+            if not (p.fit and p.linear):
+                continue
+            se = model.stderr.get(name, {}).get(p.name, math.inf)
+            if not abs(values[p.name] - p.default) >= rule.min_t * se:
+                return False, f"{name}.{p.name} = {values[p.name]:.4g} within {rule.min_t:g} s.e. ({se:.3g}) of 0"
+    return True, ""
+
+
+def accept(problem: Problem, model: ModelFit, parent: ModelFit, infl: float, rule: SelectionRule) -> tuple[bool, str]:
+    """The acceptance tests of the selection rule (module docstring), with the reason."""
+    dk = model.n_params - parent.n_params
+    gain = parent.j_hold - model.j_hold
+    need = infl * stats.chi2.isf(rule.significance, max(dk, 1))
+    excess = max(parent.j_hold - problem.n_hold, 0.0)
+    if gain <= need:
+        return False, f"held-out gain {gain:.4g} below the significance threshold {need:.4g}"
+    if gain < rule.min_gain * excess:
+        return False, (f"held-out gain {gain:.4g} is {gain / excess:.1%} of the parent's excess "
+                       f"(< {rule.min_gain:.0%})")
+    if model.at_bound:
+        return False, f"parameter on its bound: {', '.join(model.at_bound)}"
+    ok, why = _t_ok(model, rule)
+    return (True, "accepted") if ok else (False, why)
+
+
+def identify(record: MeasuredRecord, rig: RigParams, base: EffectSet | None = None, *,
+             fit_fraction: float = 0.6, warmup_s: float = 1.0, rule: SelectionRule | None = None,
+             n_refine: int = 4, library: Sequence[str] | None = None, progress: Progress | None = None
+             ) -> Identification:
+    """Run the whole loop on one record (see the module docstring)."""
+    rule = rule or SelectionRule()
+    say = progress or (lambda _msg: None)
+    problem = Problem(record, rig, base, fit_fraction=fit_fraction, warmup_s=warmup_s)
+    exclude = [n for n in REGISTRY if (library is not None and n not in library) or n in problem.base]
+    say(f"baseline: nominal model on {len(record)} samples at {record.rate_hz:.0f} Hz, "
+        f"channels {', '.join(c.name for c in problem.channels)}")
+    out0 = problem.predict(EffectSet())
+    r0 = problem.y - out0[:, problem.cols]
+    problem.sigma = np.array([noise_sigma(r0[problem.start:, i], record.rate_hz) for i in range(r0.shape[1])])
+    problem.sigma = np.where(problem.sigma > 0, problem.sigma, 1.0)
+    j_fit, j_hold = problem.costs(out0)
+    baseline = ModelFit(EffectSet(), j_fit, j_hold, 0, stage="nominal")
+    infl0 = problem.inflation(out0)
+    decisions = [f"baseline held-out excess ratio X = {problem.excess(j_hold):.4g} "
+                 f"(noise-like if <= {rule.noise_excess:g}); residual inflation N/N_eff = {infl0:.3g}"]
+    candidates: list[ModelFit] = []
+    rows: list[dict] = []
+    selected = baseline
+    if problem.excess(j_hold) <= rule.noise_excess:
+        status = "no significant effect"
+        decisions.append("baseline residual is noise-like: no effect is looked for")
+    else:
+        say("screening the effect library (linearised least squares)")
+        rows = screen(problem, EffectSet(), out0, exclude)
+        singles = []
+        for row in [r for r in rows if r["gain_hold"] > 0][:n_refine]:
+            start = EffectSet().with_effect(row["name"], {**REGISTRY[row["name"]].defaults(), **row["params"]})
+            if start:  # a screen fit clipped to the neutral value adds nothing
+                singles.append(refine(problem, start, progress=say))
+        singles.sort(key=lambda m: m.j_hold)
+        candidates += singles
+        accepted = []
+        for m in singles:
+            ok, why = accept(problem, m, baseline, infl0, rule)
+            m.notes.append(f"vs nominal: {why}")
+            if ok:
+                accepted.append(m)
+        best_single = accepted[0] if accepted else None
+        pairs: list[ModelFit] = []
+        if rule.max_effects >= 2 and (best_single is None or problem.excess(best_single.j_hold) > rule.noise_excess):
+            say("looking for a second effect")
+            starts: list[EffectSet] = []
+            for a, b in itertools.combinations(singles[:2], 2):
+                starts.append(a.added + b.added)
+            if best_single is not None:
+                out1 = problem.predict(best_single.added)
+                for row in [r for r in screen(problem, best_single.added, out1, exclude) if r["gain_hold"] > 0][:2]:
+                    s = best_single.added.with_effect(row["name"], {**REGISTRY[row["name"]].defaults(), **row["params"]})
+                    if len(s) == 2 and all(set(s.names) != set(x.names) for x in starts):
+                        starts.append(s)
+            for s in starts:
+                pairs.append(refine(problem, s, progress=say))
+            candidates += pairs
+        selected = best_single or baseline
+        for m in sorted(pairs, key=lambda m: m.j_hold):
+            parents = [c for c in singles if set(c.names) < set(m.names)]
+            verdicts = [accept(problem, m, p, problem.inflation(problem.predict(p.added)), rule) for p in parents]
+            m.notes += [f"vs {p.names[0]}: {why}" for p, (_, why) in zip(parents, verdicts)]
+            if parents and all(ok for ok, _ in verdicts) and (selected is baseline or m.j_hold < selected.j_hold):
+                selected = m
+                break
+        gain = baseline.j_hold - selected.j_hold
+        excess0 = baseline.j_hold - problem.n_hold
+        frac = gain / excess0 if excess0 > 0 else 0.0
+        if selected is baseline:
+            status = "unexplained residual"
+            decisions.append("no candidate passes the acceptance tests")
+        elif frac < rule.claim_fraction:
+            decisions.append(f"best model {selected.names} removes only {frac:.1%} of the baseline's held-out "
+                             f"excess (< {rule.claim_fraction:.0%}): nothing is claimed")
+            selected, status = baseline, "unexplained residual"
+        elif problem.excess(selected.j_hold) > rule.noise_excess:
+            status = "effects found; unexplained residual remains"
+            decisions.append(f"{selected.names} remove {frac:.1%} of the held-out excess; X = "
+                             f"{problem.excess(selected.j_hold):.4g} remains")
+        else:
+            status = "effects found"
+            decisions.append(f"{selected.names} remove {frac:.1%} of the held-out excess; the residual is noise-like")
+    out_final = problem.predict(selected.added) if selected is not baseline else out0
+    return Identification(problem, status, baseline, selected, rows, candidates, decisions,
+                          _residuals(problem, out0), _residuals(problem, out_final), rule)
+
+
+def _residuals(problem: Problem, outputs: NDArray[np.float64]) -> dict[str, ChannelResidual]:
+    """Per-channel residual analysis over the record after the warm-up."""
+    sl = slice(problem.start, None)
+    col = {name: outputs[sl, i] for i, name in enumerate(MODEL_OUTPUTS)}
+    states = {"suspension_velocity_mps": col["unsprung_vel_mps"] - col["sprung_vel_mps"],
+              "suspension_compression_m": col["suspension_compression_m"], "ride_height_m": col["sprung_disp_m"],
+              "tire_load_N": col["tire_load_change_N"]}
+    w = problem.weighted_residual(outputs)[sl] * problem.sigma
+    return {c.name: analyse_channel(c.name, c.unit, w[:, i], problem.y[sl, i], float(problem.sigma[i]),
+                                    problem.road[sl], states, problem.record.rate_hz)
+            for i, c in enumerate(problem.channels)}
+
+
+def corrected_model(rig: RigParams, base: EffectSet, added: EffectSet) -> tuple[RigParams, EffectSet]:
+    """Fold parameter errors into ``quarter_car``; the other effects stay effects."""
+    qc = rig.quarter_car.to_dict()
+    rest = base
+    for effect, p in added:
+        if isinstance(effect, ParameterErrorEffect):
+            qc[effect.field] = effect.corrected(rig, p)
+        else:
+            rest = rest.with_effect(effect.name, p)
+    return rig.replace(quarter_car=type(rig.quarter_car)(**qc)), rest
+
+
+def effect_bounds(rig: RigParams, name: str) -> Mapping[str, tuple[float, float]]:
+    return REGISTRY[name].bounds(rig)
+

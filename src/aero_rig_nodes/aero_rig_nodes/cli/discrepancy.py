@@ -1,0 +1,182 @@
+"""discrepancy: measured data -> residual -> missing effect -> corrected model (issue 6).
+
+    discrepancy RECORD --nominal params.yaml --json out.json [--params-out corrected.yaml] [--text out.md]
+    discrepancy FRF.csv --frequency [--json out.json]       # frequency_hz, magnitude_db, phase_deg[, group]
+    discrepancy paper-cfd --frequency                         # the paper's CFD points against Theodorsen
+    discrepancy --write-example example.csv                   # the docs' worked-example record
+
+RECORD is a CSV following the measured-data contract (``analysis.measured``) or a
+rosbag2 folder recorded by the rig (``/corner_state`` and, with aero, ``/aero_load``).
+``--nominal`` is a rig params file (plain or ROS 2; an ``effects`` section is the
+nominal's own effects); default: the paper's parameters. The summary goes to stdout,
+progress to stderr. Any error: one line on stderr, exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["main", "record_from_bag", "write_example"]
+
+
+def record_from_bag(path: str | Path):
+    """A rig bag as a ``MeasuredRecord`` (model zero = the static equilibrium at trim).
+
+    ``road_m[k]`` is the post displacement held over [t_k, t_k+1), i.e. CornerState
+    k+1's ``road_disp_m``; ``aero_force_N`` is AeroLoad k's total force (computed from
+    CornerState k), matched by ``seq``.
+    """
+    from aero_rig_nodes.analysis.measured import validate
+    from aero_rig_nodes.bagio import BagReader
+
+    with BagReader(path) as bag:
+        topics = bag.topics
+        if "/corner_state" not in topics:
+            raise ValueError(f"{path}: no /corner_state topic (topics: {', '.join(sorted(topics))})")
+        wanted = ["/corner_state"] + (["/aero_load"] if "/aero_load" in topics else [])
+        arrays = bag.arrays(wanted)
+    corner = arrays["/corner_state"]
+    order = np.argsort(corner["seq"], kind="stable")
+    corner = corner[order]
+    seq = corner["seq"].astype(np.int64)
+    if seq.size < 3 or np.any(np.diff(seq) != 1):
+        raise ValueError(f"{path}: /corner_state sequence has gaps or fewer than 3 messages")
+    road = np.append(corner["road_disp_m"][1:], corner["road_disp_m"][-1])
+    channels = {"road_m": road, "sprung_m": corner["sprung_disp_m"], "unsprung_m": corner["unsprung_disp_m"],
+                "tire_force_N": corner["tire_load_change_n"]}
+    if "/aero_load" in arrays and arrays["/aero_load"].size:
+        aero = arrays["/aero_load"]
+        force = dict(zip(aero["seq"].astype(np.int64).tolist(), aero["total_force_n"].tolist()))
+        if all(int(k) in force for k in seq):
+            channels["aero_force_N"] = np.array([force[int(k)] for k in seq])
+    time_s = corner["stamp_ns"].astype(np.float64) * 1e-9
+    return validate(time_s - time_s[0], channels, str(path))
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="discrepancy", description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("input", nargs="?", help="measured CSV, rig bag folder, FRF CSV (--frequency) or 'paper-cfd'")
+    p.add_argument("--write-example", metavar="CSV", help="write the worked-example record (docs/discrepancy.md) "
+                   "and exit: 40 s at 1 kHz, a car with a bump stop and ground effect the nominal lacks, noise")
+    p.add_argument("--nominal", help="nominal params YAML (default: the paper's)")
+    p.add_argument("--json", dest="json_out", help="write the JSON report here")
+    p.add_argument("--params-out", help="write the corrected model as a ROS 2 params YAML")
+    p.add_argument("--text", help="write the markdown summary here too")
+    p.add_argument("--frequency", action="store_true", help="input is frequency-response data")
+    p.add_argument("--fit-fraction", type=float, default=0.6, help="fraction of the record to fit on (default 0.6)")
+    p.add_argument("--warmup", type=float, default=1.0, help="seconds ignored at the start (default 1)")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    return p
+
+
+EXAMPLE_EFFECTS = {"bump_stop": {"gap_m": 0.006, "stiffness_Npm": 20000.0},
+                   "ground_effect": {"aero_stiffness_Npm": 600.0}}
+EXAMPLE_NOISE = {"sprung_m": 50e-6, "unsprung_m": 50e-6, "tire_force_N": 3.0, "aero_force_N": 0.5}
+
+
+def write_example(path: str | Path, duration_s: float = 40.0, seed: int = 1) -> None:
+    """A measured-like CSV: the paper's car plus ``EXAMPLE_EFFECTS`` on an ISO 8608 class C road
+    at 20 m/s, 1 kHz, white sensor noise ``EXAMPLE_NOISE``; positions from the rig's zero
+    (static sag under the steady downforce included), nothing in the file names the effects."""
+    from aero_rig_nodes.analysis.measured import MeasuredRecord, write_csv
+    from aero_rig_nodes.physics import RigParams
+    from aero_rig_nodes.physics.aero import steady_downforce_N
+    from aero_rig_nodes.physics.effects import EffectSet, EffectSimulator
+    from aero_rig_nodes.physics.road import RandomRoad
+
+    rig, dt = RigParams.paper(), 1e-3
+    t = np.arange(int(round(duration_s / dt))) * dt
+    road = RandomRoad("C", 20.0, seed=seed).displacement(t)
+    res = EffectSimulator(rig, EffectSet.from_dict(EXAMPLE_EFFECTS), dt).run(road)
+    d0, qc = steady_downforce_N(rig.wing), rig.quarter_car
+    channels = {"road_m": road,
+                "sprung_m": res["sprung_disp_m"] - d0 * (1 / qc.suspension_stiffness_Npm + 1 / qc.tire_stiffness_Npm),
+                "unsprung_m": res["unsprung_disp_m"] - d0 / qc.tire_stiffness_Npm,
+                "tire_force_N": res["tire_load_change_N"] + d0, "aero_force_N": res["aero_force_N"] + d0}
+    rng = np.random.default_rng(seed + 1000)
+    for name, sigma in EXAMPLE_NOISE.items():
+        channels[name] = channels[name] + rng.normal(0.0, sigma, t.size)
+    write_csv(MeasuredRecord(t, channels, "example"), path)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from aero_rig_nodes.physics import RigParams
+    from aero_rig_nodes.physics.effects import load_model
+
+    if args.write_example:
+        write_example(args.write_example)
+        return 0
+    if not args.input:
+        raise ValueError("give an input (CSV, bag folder, FRF CSV or paper-cfd) or --write-example")
+
+    rig, base = (load_model(args.nominal) if args.nominal else (RigParams.paper(), None))
+    t0 = time.monotonic()
+
+    def progress(msg: str) -> None:
+        if not args.quiet:
+            print(f"[discrepancy {time.monotonic() - t0:6.1f} s] {msg}", file=sys.stderr, flush=True)
+
+    if args.frequency:
+        import json
+
+        from aero_rig_nodes.analysis.discrepancy.frequency import (frf_summary_text, identify_frf,
+                                                                    load_frf_csv, paper_cfd_frf)
+        data = paper_cfd_frf() if args.input == "paper-cfd" else load_frf_csv(args.input)
+        progress(f"fitting {len(FRF_NAMES())} modifications and their pairs to {data.freq_hz.size} FRF points")
+        res = identify_frf(data, rig.wing)
+        text = frf_summary_text(res)
+        if args.json_out:
+            from aero_rig_nodes.analysis.discrepancy.report import _clean
+            Path(args.json_out).write_text(json.dumps(_clean(res.to_dict()), indent=2) + "\n", encoding="utf-8")
+        if args.params_out:
+            raise ValueError("--params-out applies to time records (an FRF fit does not change the rig model)")
+    else:
+        from aero_rig_nodes.analysis.discrepancy import identify
+        from aero_rig_nodes.analysis.discrepancy.report import (summary_text, to_json_dict, write_corrected_params,
+                                                                write_json)
+        from aero_rig_nodes.analysis.measured import load_csv
+        path = Path(args.input)
+        record = record_from_bag(path) if path.is_dir() else load_csv(path)
+        if not 0.2 <= args.fit_fraction <= 0.9:
+            raise ValueError(f"--fit-fraction {args.fit_fraction}: must be in [0.2, 0.9]")
+        ident = identify(record, rig, base, fit_fraction=args.fit_fraction, warmup_s=args.warmup, progress=progress)
+        progress(f"{ident.status}: {ident.selected.added.describe()} ({ident.problem.n_sims} simulations)")
+        data = to_json_dict(ident)
+        text = summary_text(ident, data)
+        if args.json_out:
+            write_json(ident, args.json_out, data)
+        if args.params_out:
+            write_corrected_params(ident, args.params_out)
+    if args.text:
+        Path(args.text).write_text(text, encoding="utf-8")
+    print(text, end="")
+    progress("done")
+    return 0
+
+
+def FRF_NAMES() -> list[str]:
+    from aero_rig_nodes.analysis.discrepancy.frequency import FRF_EFFECTS
+    return list(FRF_EFFECTS)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return _run(args)
+    except KeyboardInterrupt:
+        print("discrepancy: interrupted", file=sys.stderr)
+        return 2
+    except Exception as err:  # every failure is one line and exit 2 (the message names file / key)
+        msg = " ".join(str(err).split()) or type(err).__name__
+        print(f"discrepancy: error: {msg}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,402 @@
+"""The quarter car with effects: exact linear part, held nonlinear forces.
+
+Integrator (stated, the same offline and streaming):
+
+* The nominal car (``quarter_car.mechanical_ss``, the wing's added mass in the sprung
+  mass), the Theodorsen circulatory force (``aero.circulatory_ss``, closed inside, or
+  taken from outside as in the node graph) and every *linear* effect (parameter errors,
+  tyre damping, ground effect, aero lag) form one LTI system, discretised exactly
+  (ZOH, ``modal.discretise_exact``) with the road held over each step.
+* *Nonlinear* effects (damper asymmetry, friction, bump stop) are evaluated at the
+  state at the start of each (sub)step and held over it: exponential Euler, first
+  order in the step for the nonlinear force only. The step is divided into
+  ``substeps`` (chosen from each effect's ``max_slope`` so that the held force's
+  stiffness and damping stay small against the unsprung mass: omega h <= 0.3,
+  c h / mu <= 0.5). ``scheme_error`` measures the error against 32 sub-steps.
+* The road velocity (tyre damping) is the backward difference of the held road
+  samples (from 0 before the first), held over the step: ``road_velocity``.
+
+Offline (``EffectSimulator.run``) the linear response is computed by
+``ModalSimulator`` (C loops), and only the nonlinear force feedback is stepped in
+Python, in modal coordinates and batched over parameter variants (``run_batch``:
+a finite-difference Jacobian costs about one simulation). A 40 s, 1 kHz record with a
+nonlinear effect takes ~0.3 s, without one ~0.02 s.
+
+``TruthQuarterCar`` is the streaming twin with ``DiscreteQuarterCar``'s interface
+(``step(road_m, downforce_N) -> CornerState``) for a plant node playing a real car.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal, Sequence
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..aero import TimeDomainModel, added_mass_kg, circulatory_ss
+from ..errors import ParameterError, PhysicsError
+from ..modal import ModalSimulator, discretise_exact
+from ..params import RigParams
+from ..plant import CornerState
+from ..quarter_car import OUTPUTS, SPRUNG_VEL, mechanical_ss
+from ..response import static_tire_load_N
+from .base import FORCE_FIELDS, SIGNAL_INPUTS, Forces, LinearTerms, Signals
+from .effect_set import EffectSet
+
+__all__ = ["AeroMode", "MODEL_OUTPUTS", "SIM_INPUTS", "road_velocity", "effect_ss", "SimResult",
+           "EffectSimulator", "run_batch", "TruthQuarterCar", "scheme_error"]
+
+AeroMode = Literal["internal", "external", "none"]
+SIM_INPUTS = ("road_m", "road_vel_mps") + FORCE_FIELDS
+MODEL_OUTPUTS = OUTPUTS + ("aero_force_N", "aero_circulatory_N")
+_N_MECH = 4
+_ZERO = Forces._field_defaults["suspension_N"]  # the default "no force" of every Forces field
+
+
+def road_velocity(road_m: ArrayLike, dt_s: float) -> NDArray[np.float64]:
+    """Backward difference of the held road samples [m/s]; the road was at 0 before the
+    first sample (a run starts from rest at the rig's zero, as ``TruthQuarterCar`` does)."""
+    road = np.asarray(road_m, float)
+    return np.diff(road, prepend=0.0) / dt_s
+
+
+def effect_ss(rig: RigParams, terms: LinearTerms | None = None, aero: AeroMode = "internal",
+              model: TimeDomainModel = "jones_low_k") -> control.StateSpace:
+    """Continuous LTI part: nominal car + linear effects.
+
+    Inputs ``SIM_INPUTS`` (+ ``downforce_N`` with ``aero="external"``); outputs
+    ``MODEL_OUTPUTS`` where ``aero_force_N`` is the dynamic aero force on the chassis
+    (circulatory, lagged if so, + added mass m_a y1'' + aero effects), without the steady D0.
+    States: the 4 mechanical ones, then the aero states (wake lags, aero lag).
+    """
+    terms = terms or LinearTerms()
+    qc = terms.apply(rig.quarter_car)
+    wing = rig.wing if aero != "none" else None
+    mech = mechanical_ss(qc, wing)
+    a, b, c, d = (np.asarray(m, float) for m in (mech.A, mech.B, mech.C, mech.D))
+    b_down, b_up_u = b[:, 1], b[:, 0] / qc.tire_stiffness_Npm
+    d_down, d_up_u = d[:, 1], d[:, 0] / qc.tire_stiffness_Npm
+    # Force columns in FORCE_FIELDS order: suspension, tire, sprung (down), unsprung (down), aero (down).
+    bf = np.column_stack([-b_down - b_up_u, b_up_u, b_down, -b_up_u, b_down])
+    df = np.column_stack([-d_down - d_up_u, d_up_u, d_down, -d_up_u, d_down])
+    df[OUTPUTS.index("tire_load_change_N"), 1] += 1.0  # the tyre force is part of the tyre load
+    # Physical signals SIGNAL_INPUTS = P_x x + P_u [road, road_vel].
+    p_x = np.vstack([np.eye(_N_MECH), np.zeros((2, _N_MECH))])
+    p_u = np.vstack([np.zeros((_N_MECH, 2)), np.eye(2)])
+    g = np.asarray(terms.gains, float)
+    a = a + bf @ g @ p_x
+    c = c + df @ g @ p_x
+    b_road = np.column_stack([b[:, 0], np.zeros(_N_MECH)]) + bf @ g @ p_u
+    d_road = np.column_stack([d[:, 0], np.zeros(len(OUTPUTS))]) + df @ g @ p_u
+    aero_row_x = g[FORCE_FIELDS.index("aero_N")] @ p_x
+    aero_row_u = g[FORCE_FIELDS.index("aero_N")] @ p_u
+    # Aero block: input v1 (internal) or the external downforce, output the applied force.
+    blocks = _aero_block(rig, aero, model, terms.aero_lag_s)
+    aa, ba, ca, da = blocks
+    na = aa.shape[0]
+    n = _N_MECH + na
+    sel = np.zeros((1, _N_MECH))
+    sel[0, SPRUNG_VEL] = 1.0
+    fb = sel if aero == "internal" else np.zeros((1, _N_MECH))  # what drives the aero block
+    A = np.zeros((n, n))
+    A[:_N_MECH, :_N_MECH] = a + np.outer(b_down, da @ fb)
+    A[:_N_MECH, _N_MECH:] = np.outer(b_down, ca)
+    A[_N_MECH:, :_N_MECH] = ba @ fb
+    A[_N_MECH:, _N_MECH:] = aa
+    extern = aero == "external"
+    m_in = len(SIM_INPUTS) + (1 if extern else 0)
+    B = np.zeros((n, m_in))
+    B[:_N_MECH, :2], B[:_N_MECH, 2:7] = b_road, bf
+    C_mech = np.hstack([c + np.outer(d_down, da @ fb), np.outer(d_down, ca)])
+    D_mech = np.hstack([d_road, df, np.zeros((len(OUTPUTS), m_in - 7))])
+    if extern:  # external downforce through the block: F = ca za + da u_ext
+        B[:_N_MECH, 7] = b_down * float(da[0, 0])
+        B[_N_MECH:, 7] = ba[:, 0]
+        D_mech[:, 7] = d_down * float(da[0, 0])
+    circ_x = np.hstack([da @ fb, ca.reshape(1, na)])
+    circ_u = np.zeros((1, m_in))
+    if extern:
+        circ_u[0, 7] = float(da[0, 0])
+    m_a = added_mass_kg(rig.wing) if wing is not None else 0.0
+    acc = OUTPUTS.index("sprung_acc_mps2")
+    aero_x = circ_x + m_a * C_mech[acc] + np.hstack([aero_row_x, np.zeros(na)])
+    aero_u = circ_u + m_a * D_mech[acc]
+    aero_u[0, :2] += aero_row_u
+    aero_u[0, 2 + FORCE_FIELDS.index("aero_N")] += 1.0
+    C = np.vstack([C_mech, aero_x, circ_x])
+    D = np.vstack([D_mech, aero_u, circ_u])
+    inputs = list(SIM_INPUTS) + (["downforce_N"] if extern else [])
+    states = [f"x{i}" for i in range(n)]
+    return control.ss(A, B, C, D, inputs=inputs, outputs=list(MODEL_OUTPUTS), states=states)
+
+
+def _aero_block(rig: RigParams, aero: AeroMode, model: TimeDomainModel, lag_s: float
+                ) -> tuple[NDArray[np.float64], ...]:
+    """(A, B, C, D) of the force path: Theodorsen c_a C(s) on v1 (internal) or a unit
+    pass-through of the external force, in series with the optional lag 1/(tau s + 1)."""
+    if aero == "internal":
+        circ = circulatory_ss(rig.wing, model)
+        nc = circ.nstates
+        aa = np.asarray(circ.A, float).reshape(nc, nc)
+        ba, ca = np.asarray(circ.B, float).reshape(nc, 1), np.asarray(circ.C, float).reshape(1, nc)
+        da = np.asarray(circ.D, float).reshape(1, 1)
+    elif aero in ("external", "none"):
+        aa, ba, ca, da = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1))
+        if aero == "none":
+            da = np.zeros((1, 1))
+    else:
+        raise ParameterError(f"aero = {aero!r}: must be 'internal', 'external' or 'none'")
+    if lag_s < 0.0:
+        raise ParameterError(f"aero lag time constant = {lag_s!r}: must be >= 0")
+    if lag_s == 0.0:
+        return aa, ba, ca, da
+    n = aa.shape[0]
+    # New state F_l: F_l' = (ca z + da u - F_l) / tau; output F_l.
+    A = np.zeros((n + 1, n + 1))
+    A[:n, :n] = aa
+    A[n, :n], A[n, n] = ca[0] / lag_s, -1.0 / lag_s
+    B = np.vstack([ba, da / lag_s])
+    C = np.zeros((1, n + 1))
+    C[0, n] = 1.0
+    return A, B, C, np.zeros((1, 1))
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """Outputs at t_k (``MODEL_OUTPUTS`` columns) and the nonlinear forces held over each step."""
+
+    outputs: NDArray[np.float64]
+    forces: NDArray[np.float64]          # (N, 5) FORCE_FIELDS, first sub-step of each step
+    substeps: int
+
+    def __getitem__(self, name: str) -> NDArray[np.float64]:
+        return self.outputs[:, MODEL_OUTPUTS.index(name)]
+
+
+def _substeps_for(rig: RigParams, effects: EffectSet, dt_s: float) -> int:
+    mu = rig.quarter_car.unsprung_mass_kg
+    need = 1
+    for effect, p in effects.nonlinear():
+        k, c = effect.max_slope(p)
+        need = max(need, math.ceil(dt_s * math.sqrt(max(k, 0.0) / mu) / 0.3), math.ceil(dt_s * c / mu / 0.5))
+    return int(min(need, 64))
+
+
+class EffectSimulator:
+    """Offline simulator of (rig, effects) at ``dt_s``: ``run(road) -> SimResult``, from rest.
+
+    ``aero``: ``internal`` (Theodorsen closed inside, no loop delay: the reference for
+    fitting), ``external`` (``downforce_N`` from outside, as the plant node), ``none``.
+    """
+
+    def __init__(self, rig: RigParams, effects: EffectSet | None, dt_s: float, *, aero: AeroMode = "internal",
+                 model: TimeDomainModel = "jones_low_k", substeps: int | None = None) -> None:
+        if not (np.isfinite(dt_s) and dt_s > 0):
+            raise ParameterError(f"dt_s = {dt_s!r}: must be > 0")
+        self.rig, self.effects, self.dt_s, self.aero = rig, effects or EffectSet(), float(dt_s), aero
+        self.sysc = effect_ss(rig, self.effects.linear_terms(), aero, model)
+        self._nonlinear = self.effects.nonlinear()
+        self.substeps = int(substeps) if substeps else _substeps_for(rig, self.effects, self.dt_s)
+        if self.substeps < 1:
+            raise ParameterError(f"substeps = {substeps!r}: must be >= 1")
+        h = self.dt_s / (self.substeps if self._nonlinear else 1)
+        self.h_s = h
+        self._ad, self._bd, _ = discretise_exact(self.sysc.A, self.sysc.B, h, "zoh")
+        self._c, self._d = np.asarray(self.sysc.C, float), np.asarray(self.sysc.D, float)
+        used = sorted({FORCE_FIELDS.index(f) for e, _ in self._nonlinear for f in e.acts_on})
+        self._used = used
+        self._force_sim: ModalSimulator | None = None
+
+    # ---- offline -----------------------------------------------------------------------
+    def _extra_inputs(self, n: int, downforce_N: ArrayLike | None) -> list[NDArray[np.float64]]:
+        if self.aero != "external":
+            return []
+        return [np.zeros(n) if downforce_N is None else np.broadcast_to(np.asarray(downforce_N, float), (n,))]
+
+    def run(self, road_m: ArrayLike, downforce_N: ArrayLike | None = None) -> SimResult:
+        return run_batch([self], road_m, downforce_N)[0]
+
+    def force_response(self, forces: ArrayLike) -> NDArray[np.float64]:
+        """Outputs (N, len(MODEL_OUTPUTS)) of the linear part to held ``FORCE_FIELDS`` inputs
+        (N, 5) from rest with no road: the sensitivity of the outputs to an added force
+        (the nonlinear effects' own feedback is left out, a linearisation)."""
+        if self._force_sim is None:
+            ad, bd, _ = discretise_exact(self.sysc.A, self.sysc.B, self.dt_s, "zoh")
+            self._force_sim = ModalSimulator(ad, bd[:, 2:7], self._c, self._d[:, 2:7])
+        return self._force_sim.run(np.asarray(forces, float))
+
+
+def run_batch(sims: Sequence[EffectSimulator], road_m: ArrayLike,
+              downforce_N: ArrayLike | None = None) -> list[SimResult]:
+    """Run several simulators (same effect names, e.g. finite-difference variants) on one road.
+
+    The nonlinear feedback of all of them advances in one Python loop (numpy over the
+    variants), so K variants cost little more than one.
+    """
+    road = np.asarray(road_m, float)
+    n = road.size
+    first = sims[0]
+    dt = first.dt_s
+    rvel = road_velocity(road, dt)
+    names = [tuple(e.name for e, _ in s._nonlinear) for s in sims]
+    if any(nm != names[0] for nm in names) or any(s.substeps != first.substeps or s.dt_s != dt for s in sims):
+        raise PhysicsError("run_batch: simulators must share nonlinear effects, dt and substeps")
+    ns = first.substeps if first._nonlinear else 1
+    u_road = np.column_stack([road, rvel] + first._extra_inputs(n, downforce_N))
+    road_cols = [0, 1] + ([7] if first.aero == "external" else [])
+    results: list[SimResult] = []
+    if not first._nonlinear:
+        for s in sims:
+            sim = ModalSimulator(s._ad, s._bd[:, road_cols], s._c, s._d[:, road_cols])
+            results.append(SimResult(np.ascontiguousarray(sim.run(u_road)), np.zeros((n, len(FORCE_FIELDS))), 1))
+        return results
+    u_sub = np.repeat(u_road, ns, axis=0)
+    bases = []
+    for s in sims:
+        mech = ModalSimulator(s._ad, s._bd[:, road_cols], np.eye(s._ad.shape[0])[:_N_MECH],
+                              np.zeros((_N_MECH, len(road_cols))))
+        bases.append(mech.run(u_sub))
+    base = np.stack(bases)                                   # (K, N*ns, 4)
+    forces = _feedback_loop(sims, base, np.repeat(road, ns), np.repeat(rvel, ns))  # (K, N*ns, nf)
+    for i, s in enumerate(sims):
+        u_all = np.zeros((n * ns, s._bd.shape[1]))
+        u_all[:, road_cols] = u_sub
+        u_all[:, [2 + j for j in s._used]] = forces[i]
+        full = ModalSimulator(s._ad, s._bd, s._c, s._d).run(u_all)
+        f5 = np.zeros((n, len(FORCE_FIELDS)))
+        f5[:, s._used] = forces[i, ::ns]
+        results.append(SimResult(np.ascontiguousarray(full[::ns]), f5, ns))
+    return results
+
+
+def _feedback_loop(sims: Sequence[EffectSimulator], base: NDArray[np.float64], road: NDArray[np.float64],
+                   rvel: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The nonlinear forces step by step: x_f(k+1) = Ad x_f(k) + Bf f(k), x = x_lin + x_f.
+
+    Only the force-driven part x_f is stepped here (the road response ``base`` came
+    from the modal simulator); all variants advance together (batched matmul).
+    """
+    k_var, n, _ = base.shape
+    used = sims[0]._used
+    ad = np.stack([s._ad for s in sims])                                   # (K, n, n)
+    bf = np.stack([s._bd[:, [2 + j for j in used]] for s in sims])         # (K, n, nf)
+    effects = [s._nonlinear for s in sims]
+    plist = [(effect, {name: np.array([eff[j][1][name] for eff in effects]) for name in p0})
+             for j, (effect, p0) in enumerate(effects[0])]
+    pos = [(field_i, col) for col, field_i in enumerate(used)]
+    out = np.zeros((n, k_var, len(used), 1))
+    base_t = np.ascontiguousarray(base.transpose(1, 2, 0))                 # (N, 4, K)
+    x = np.zeros((k_var, ad.shape[1], 1))
+    mech = x[:, :_N_MECH, 0].T                                             # view (4, K)
+    tmp1, tmp2 = np.empty_like(x), np.empty_like(x)
+    for k in range(n):
+        y1, y2, v1, v2 = base_t[k] + mech
+        sig = Signals(y1, y2, v1, v2, road[k], rvel[k])
+        f = out[k]
+        for effect, p in plist:
+            forces = effect.force(sig, p)
+            for field_i, col in pos:
+                value = forces[field_i]
+                if value is not _ZERO:
+                    f[:, col, 0] += value
+        np.matmul(ad, x, out=tmp1)
+        np.matmul(bf, f, out=tmp2)
+        np.add(tmp1, tmp2, out=x)
+    return out[..., 0].transpose(1, 0, 2)
+
+
+# ---- streaming ------------------------------------------------------------------------------
+class TruthQuarterCar:
+    """Streaming quarter car with effects: ``DiscreteQuarterCar``'s interface and tick semantics.
+
+    ``step(road_m, downforce_N)`` holds road and downforce over [t_k, t_k+1) (the
+    nonlinear forces held per sub-step from the state at its start) and returns the
+    ``CornerState`` at t_k+1 (accelerations and tyre load are left limits). Default
+    ``aero="external"``: added mass in the sprung mass, ``downforce_N`` from the aero
+    node (through ``aero_lag`` when that effect is on; ``ground_effect`` adds its force
+    here). ``last_forces`` holds the effect forces of the last step (FORCE_FIELDS order),
+    ``last_aero_extra_N`` the aero force the effects added (for ``aero_force_applied_n``).
+    Rows equal ``EffectSimulator(..., aero="external").run`` shifted by one sample.
+    """
+
+    def __init__(self, rig: RigParams, effects: EffectSet | None, dt_s: float, *, aero: AeroMode = "external",
+                 model: TimeDomainModel = "jones_low_k", substeps: int | None = None) -> None:
+        self._sim = EffectSimulator(rig, effects, dt_s, aero=aero, model=model, substeps=substeps)
+        self.rig, self.effects, self.dt_s = rig, self._sim.effects, self._sim.dt_s
+        self.static_tire_load_N = static_tire_load_N(rig, with_downforce=aero != "none")
+        self._ad, self._bd = self._sim._ad, self._sim._bd
+        self._c, self._d = self._sim._c, self._sim._d
+        self._ns = self._sim.substeps if self._sim._nonlinear else 1
+        n = self._ad.shape[0]
+        self._x = np.zeros(n)
+        self._u = np.zeros(self._bd.shape[1])
+        self._last_road = 0.0
+        self._aero_row = MODEL_OUTPUTS.index("aero_force_N")
+        self.last_forces = np.zeros(len(FORCE_FIELDS))
+        self.last_aero_extra_N = 0.0
+
+    @classmethod
+    def from_params(cls, rig: RigParams, dt_s: float, effects: EffectSet | None = None, *,
+                    with_wing_mass: bool = True) -> "TruthQuarterCar":
+        """The plant node's truth car (aero from outside; ``with_wing_mass=False``: no wing at all)."""
+        return cls(rig, effects, dt_s, aero="external" if with_wing_mass else "none")
+
+    @property
+    def state(self) -> NDArray[np.float64]:
+        return self._x.copy()
+
+    @property
+    def sprung_velocity_mps(self) -> float:
+        return float(self._x[SPRUNG_VEL])
+
+    def reset(self, state: ArrayLike | None = None) -> None:
+        self._x[:] = 0.0 if state is None else np.asarray(state, float)
+        self._last_road = 0.0
+
+    def step(self, road_m: float, downforce_N: float = 0.0) -> CornerState:
+        u = self._u
+        u[:] = 0.0
+        u[0], u[1] = road_m, (road_m - self._last_road) / self.dt_s
+        if u.size > 7:
+            u[7] = downforce_N
+        self._last_road = road_m
+        x = self._x
+        for _ in range(self._ns):
+            u[2:7] = self._effect_forces(x, road_m, u[1])
+            x = self._ad @ x + self._bd @ u
+        self._x = x
+        self.last_forces = u[2:7].copy()
+        y = self._c @ x + self._d @ u
+        if self._sim.aero == "external":  # aero force the effects add to the loader's (ground effect, lag)
+            m_a = added_mass_kg(self.rig.wing)
+            self.last_aero_extra_N = float(y[self._aero_row] - u[7] - m_a * y[OUTPUTS.index("sprung_acc_mps2")])
+        vals = y[:len(OUTPUTS)].tolist()
+        return CornerState(*vals, vals[-1] + self.static_tire_load_N)
+
+    def _effect_forces(self, x: NDArray[np.float64], road: float, road_vel: float) -> NDArray[np.float64]:
+        f = np.zeros(len(FORCE_FIELDS))
+        if not self._sim._nonlinear:
+            return f
+        sig = Signals(x[0], x[1], x[2], x[3], road, road_vel)
+        for effect, p in self._sim._nonlinear:
+            f += np.asarray(effect.force(sig, p), float)
+        return f
+
+
+def scheme_error(rig: RigParams, effects: EffectSet, road_m: ArrayLike, dt_s: float,
+                 reference_substeps: int = 32) -> dict[str, float]:
+    """Max |difference| per output of the held-force scheme against ``reference_substeps``
+    sub-steps per sample (a converged reference for the nonlinear part)."""
+    a = EffectSimulator(rig, effects, dt_s).run(road_m)
+    b = EffectSimulator(rig, effects, dt_s, substeps=reference_substeps).run(road_m)
+    return {name: float(np.max(np.abs(a[name] - b[name]))) for name in MODEL_OUTPUTS}
+
+
+def _check_signal_order() -> None:  # the simulator reads Signals positionally
+    assert SIGNAL_INPUTS[:4] == Signals._fields[:4]
+
+
+_check_signal_order()

@@ -1,0 +1,86 @@
+"""Suspension effects: damper bump/rebound asymmetry, Coulomb friction, bump stop.
+
+All three are nonlinear, memoryless suspension forces (compression positive, see
+``base``): the simulator holds them over each step. ``w`` is the compression rate
+``y2' - y1'`` (bump positive), ``c`` the compression ``y2 - y1`` from static equilibrium.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import numpy as np
+
+from ..params import RigParams
+from .base import Effect, Forces, Parameter, Signals, register
+
+
+@register
+class DamperAsymmetry(Effect):
+    """Rebound damping c_r = cs + d, bump damping c_b = cs - d (mean unchanged):
+    extra force ``-d |w|``. A symmetric damper error is ``damper_error``, not this."""
+
+    name = "damper_asymmetry"
+    description = "damper bump/rebound asymmetry: c_rebound = cs + d, c_bump = cs - d"
+    acts_on = ("suspension_N",)
+    parameters = (Parameter("half_difference_Nspm", "N s/m", -5000.0, 5000.0, 0.0, 200.0,
+                            "d = (c_rebound - c_bump) / 2"),)
+
+    def force(self, s: Signals, p: Mapping[str, float]) -> Forces:
+        return Forces(suspension_N=-p["half_difference_Nspm"] * np.abs(s.suspension_velocity_mps))
+
+    def max_slope(self, p: Mapping[str, float]) -> tuple[float, float]:
+        return 0.0, abs(p["half_difference_Nspm"])
+
+    def bounds(self, rig: RigParams | None = None) -> dict[str, tuple[float, float]]:
+        if rig is None:
+            return super().bounds(rig)
+        cs = rig.quarter_car.suspension_damping_Nspm
+        return {"half_difference_Nspm": (-cs, cs)}  # neither c_bump nor c_rebound below 0
+
+
+@register
+class CoulombFriction(Effect):
+    """Dry friction in the suspension (seals, bushes), smoothed for integration:
+    ``Fc tanh(w / v_s)``. The smoothing velocity v_s is a modelling choice, not fitted;
+    the simulator sub-steps when the slope Fc / v_s would make the held force unstable."""
+
+    name = "coulomb_friction"
+    description = "Coulomb damper friction Fc tanh(w / v_s)"
+    acts_on = ("suspension_N",)
+    parameters = (Parameter("friction_force_N", "N", 0.0, 500.0, 0.0, 20.0, "break-out friction force Fc"),
+                  Parameter("smoothing_velocity_mps", "m/s", 1e-4, 0.1, 0.01, 0.01,
+                            "tanh smoothing velocity v_s", linear=False, fit=False))
+
+    def force(self, s: Signals, p: Mapping[str, float]) -> Forces:
+        w = s.suspension_velocity_mps
+        return Forces(suspension_N=p["friction_force_N"] * np.tanh(w / p["smoothing_velocity_mps"]))
+
+    def max_slope(self, p: Mapping[str, float]) -> tuple[float, float]:
+        return 0.0, p["friction_force_N"] / p["smoothing_velocity_mps"]
+
+
+@register
+class BumpStop(Effect):
+    """An elastic bump stop: ``k (c - gap)`` once the compression c passes ``gap``.
+
+    ``gap_m`` is measured from the static equilibrium on the rig (the model's zero)."""
+
+    name = "bump_stop"
+    description = "bump stop: k (c - gap) for compression c > gap"
+    acts_on = ("suspension_N",)
+    parameters = (Parameter("gap_m", "m", 0.0, 0.1, 0.02, 0.005, "compression at first contact",
+                            linear=False),
+                  Parameter("stiffness_Npm", "N/m", 0.0, 5e5, 0.0, 1e4, "bump-stop rate k"))
+
+    def force(self, s: Signals, p: Mapping[str, float]) -> Forces:
+        c = s.suspension_compression_m
+        return Forces(suspension_N=p["stiffness_Npm"] * np.maximum(c - p["gap_m"], 0.0))
+
+    def screen_grid(self, name: str, s: Signals) -> np.ndarray | None:
+        """Gaps at which the stop would be touched 0.5 ... 40 % of the time."""
+        c = np.asarray(s.suspension_compression_m, float)
+        return np.quantile(c, [0.6, 0.7, 0.8, 0.85, 0.9, 0.93, 0.96, 0.98, 0.99, 0.995]) if name == "gap_m" else None
+
+    def max_slope(self, p: Mapping[str, float]) -> tuple[float, float]:
+        return p["stiffness_Npm"], 0.0
