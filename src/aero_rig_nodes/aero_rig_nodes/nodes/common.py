@@ -167,6 +167,22 @@ def unit_of(name: str) -> str:
     return next((unit for suffix, unit in _UNIT_SUFFIXES if name.endswith(suffix)), "")
 
 
+def declare_effects(node: Node):
+    """Declare `effects.<effect>.<parameter>` for every effect in the physics library.
+
+    Neutral defaults: a node with no overrides runs the nominal car. Returns the
+    core's validated EffectSet (empty when every effect is neutral).
+    """
+    from aero_rig_nodes.physics.effects import EffectSet, parameter_declarations
+
+    data: dict[str, dict[str, float]] = {}
+    for d in parameter_declarations():
+        spec = ParamSpec(d.name, float(d.default), d.description, d.unit, d.lower, d.upper)
+        _, effect, param = d.name.split(".")
+        data.setdefault(effect, {})[param] = declare(node, [spec])[d.name]
+    return EffectSet.from_dict(data)
+
+
 def declare_rig_params(node: Node, sections: Sequence[str] = ("quarter_car", "wing")):
     """Declare the physics core's RigParams as `<section>.<field>` parameters.
 

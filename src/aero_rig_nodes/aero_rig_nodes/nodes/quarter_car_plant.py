@@ -29,7 +29,8 @@ from rosgraph_msgs.msg import Clock
 
 from aero_rig_nodes.nodes.common import (
     TICK_PUBLISH_DEPTH,
-    TOPIC_AERO_LOAD, TOPIC_CORNER_STATE, TOPIC_POST_STATE, TOPIC_RIG_EVENTS, ParamSpec, declare, declare_rig_params,
+    TOPIC_AERO_LOAD, TOPIC_CORNER_STATE, TOPIC_POST_STATE, TOPIC_RIG_EVENTS, ParamSpec, declare, declare_effects,
+    declare_rig_params,
     run_node,
 )
 from aero_rig_nodes.nodes.conversions import AERO, POST, encode_corner, tick_time, view_time
@@ -38,6 +39,7 @@ from aero_rig_nodes.nodes.safety import EventPublisher, InputGuard, Interlock
 from aero_rig_nodes.nodes.timing import TickBuffer
 from aero_rig_nodes.physics.aero import steady_downforce_N
 from aero_rig_nodes.physics.plant import CornerState as CoreCorner
+from aero_rig_nodes.physics.effects import TruthQuarterCar
 from aero_rig_nodes.physics.plant import DiscreteQuarterCar
 
 PARAMS = (
@@ -65,7 +67,13 @@ class QuarterCarPlant(Node):
         self.settings, self.rig = p, declare_rig_params(self)
         self.dt_ns = round(1e9 / p["rate_hz"])
         self.aero = bool(p["aero_enabled"])
-        self.model = DiscreteQuarterCar.from_params(self.rig, self.dt_ns * 1e-9, with_wing_mass=self.aero)
+        self.effects = declare_effects(self)
+        if self.effects:  # "a real car on the rig": effects the nominal model lacks
+            self.model = TruthQuarterCar.from_params(self.rig, self.dt_ns * 1e-9, self.effects,
+                                                     with_wing_mass=self.aero)
+            self.get_logger().info(f"truth mode: effects {', '.join(n for n, _ in self.effects.items)}")
+        else:
+            self.model = DiscreteQuarterCar.from_params(self.rig, self.dt_ns * 1e-9, with_wing_mass=self.aero)
         self.trim_steady_n = steady_downforce_N(self.rig.wing) if self.aero else 0.0
 
         depth = p["queue_depth"]
@@ -148,7 +156,8 @@ class QuarterCarPlant(Node):
     def _step(self, road_m: float, force_n: float) -> None:
         core = self.model.step(road_m, force_n)
         self.last_road_m, self.last_force_n = road_m, force_n
-        self._publish(core, road_m, force_n)
+        # Truth mode: effects such as ground effect add aero force; report what acted.
+        self._publish(core, road_m, force_n + getattr(self.model, "last_aero_extra_N", 0.0))
         self._progress_wall = time.monotonic()
         self._timeout_reported = False
 
