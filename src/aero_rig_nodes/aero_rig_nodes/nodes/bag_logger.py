@@ -62,7 +62,7 @@ PARAMS = (
               "(bounds the loss after SIGKILL)", "B", 4096, 64 * 1024 * 1024),
     ParamSpec("flush_period_s", 0.5, "write the pending chunk at least this often "
               "(bounds the loss after SIGKILL in time)", "s", 0.05, 60.0),
-    ParamSpec("queue_depth", 1000, "subscription queue depth (reliable, keep last)", "", 1, 100000),
+    ParamSpec("queue_depth", 10000, "subscription queue depth (reliable, keep last; ~3 s at 1 kHz lockstep)", "", 1, 100000),
     ParamSpec("discovery_period_s", 0.5, "graph poll period for topics whose type is not known yet",
               "s", 0.05, 10.0),
     ParamSpec("fsync", False, "fsync the file after each chunk (survives power loss, costs I/O)"),

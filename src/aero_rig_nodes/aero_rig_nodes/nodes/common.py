@@ -24,7 +24,7 @@ TOPIC_RIG_EVENTS = "rig_events"
 TOPIC_AIR_SPEED = "air_speed"
 # Publisher history for tick topics: a reliable writer overwrites samples a slow
 # reader (the bag logger) has not acknowledged once its history is full.
-TICK_PUBLISH_DEPTH = 1000
+TICK_PUBLISH_DEPTH = 10000
 
 
 # Keys of the shared rig params file (`/**` section): for whichever node declares them.

@@ -158,11 +158,11 @@ class QuarterCarPlant(Node):
         self.last_road_m, self.last_force_n = road_m, force_n
         # Truth mode: effects such as ground effect add aero force; report what acted.
         self._publish(core, road_m, force_n + getattr(self.model, "last_aero_extra_N", 0.0))
-        self._progress_wall = time.monotonic()
-        self._timeout_reported = False
 
     def _publish(self, core, road_m: float, force_n: float) -> None:
         k = self.k
+        self._progress_wall = time.monotonic()  # the watchdog measures from the last tick out
+        self._timeout_reported = False
         self.pub_corner.publish(encode_corner(k, self.dt_ns, self.corner_id, road_m, core, force_n))
         every = self.settings["clock_every_ticks"]
         if every and k % every == 0:
@@ -195,13 +195,16 @@ class QuarterCarPlant(Node):
         waited = time.monotonic() - self._progress_wall
         if waited < self.settings["input_timeout_s"]:
             return
-        if self.k == 0:
-            missing = f"subscribers {self.gate.missing()} on {TOPIC_CORNER_STATE}"
-        else:
-            need = [] if self.posts.has(self.k - 1) else [f"{TOPIC_POST_STATE} seq {self.k - 1}"]
-            if self.aero and not self.loads.has(self.k - 1):
-                need.append(f"{TOPIC_AERO_LOAD} seq {self.k - 1}")
-            missing = " and ".join(need)
+        if self.k == 0:  # still starting: peers are slow to come up, nothing is wrong yet
+            self.events.publish(RigEvent.SEVERITY_WARN, "waiting_for_peers",
+                                f"tick 0 waiting {waited:.1f} s for subscribers {self.gate.missing()} "
+                                f"on {TOPIC_CORNER_STATE}", stamp=tick_time(0, self.dt_ns))
+            self._timeout_reported = True
+            return
+        need = [] if self.posts.has(self.k - 1) else [f"{TOPIC_POST_STATE} seq {self.k - 1}"]
+        if self.aero and not self.loads.has(self.k - 1):
+            need.append(f"{TOPIC_AERO_LOAD} seq {self.k - 1}")
+        missing = " and ".join(need)
         self.events.publish(RigEvent.SEVERITY_FAULT, "input_timeout",
                             f"tick {self.k} waiting {waited:.1f} s for {missing}",
                             stamp=tick_time(self.k, self.dt_ns),

@@ -28,6 +28,11 @@ from aero_rig_nodes.nodes.safety import EventPublisher, Interlock
 from aero_rig_nodes.nodes.drive import load_drive_file
 from aero_rig_nodes.physics import road
 
+# The paper's road step is an ideal step: 10 mm in one tick is 10 m/s, far beyond a
+# real post's limits. This preset moves the limits and interlocks out of the way.
+IDEAL_POST = {"velocity_limit_mps": 100.0, "acceleration_limit_mps2": 1e5, "interlock_velocity_mps": 100.0,
+              "stroke_limit_m": 0.5, "interlock_stroke_m": 0.5}
+
 PROFILES = ("step", "sine", "sweep_log", "sweep_lin", "random", "replay")
 PARAMS = (
     ParamSpec("timing", "lockstep", "lockstep (data-driven, deterministic) | realtime (wall clock)"),
@@ -70,6 +75,8 @@ class RoadPost(Node):
         self.dt_ns = round(1e9 / p["rate_hz"])
         self.dt_s = self.dt_ns * 1e-9
         self.profile, duration_s = self._sequence(p)
+        segments = [s.split()[0] for s in p["segments"] if s.strip()]
+        self.description = (f"test sequence ({' + '.join(segments)})" if segments else f"{p['profile']} profile")
         self.n_ticks = int(round(duration_s / self.dt_s))
         self.actuator = road.PostActuator(self.dt_s, p["stroke_limit_m"], p["velocity_limit_mps"],
                                           p["acceleration_limit_mps2"], p["servo_time_constant_s"])
@@ -146,7 +153,7 @@ class RoadPost(Node):
         self.k += 1
         if self.k == self.n_ticks:
             self.events.publish(RigEvent.SEVERITY_INFO, "profile_complete",
-                                f"{self.settings['profile']} profile complete after {self.n_ticks} ticks "
+                                f"{self.description} complete after {self.n_ticks} ticks "
                                 f"({self.saturated_ticks} saturated)", stamp=tick_time(self.k, self.dt_ns))
 
     def _pump(self) -> None:
