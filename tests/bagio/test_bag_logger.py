@@ -15,6 +15,8 @@ from ruamel.yaml import YAML
 from aero_rig_nodes.bagio import (BagReader, BagTruncatedError, BagWriteError, read_arrays,
                                   recover_bag)
 
+from support.procs import wait_for
+
 pytestmark = pytest.mark.ros
 HERE = Path(__file__).resolve().parent
 N = 1500  # ticks the publisher process sends (4 messages each)
@@ -62,13 +64,6 @@ def recovered_counts(bag: Path) -> dict[str, int]:
         return {}
 
 
-def wait_for(condition, timeout_s: float, poll_s: float = 0.2) -> bool:
-    end = time.monotonic() + timeout_s
-    while time.monotonic() < end:
-        if condition():
-            return True
-        time.sleep(poll_s)
-    return condition()
 
 
 def start_logger(procs, bag: Path, ns: str, *extra: str):
