@@ -6,6 +6,7 @@ discrepancy loop, which must name the bump stop and recover its parameters.
 """
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 
 import numpy as np
@@ -42,27 +43,46 @@ def _nominal(rig):
     return DiscreteQuarterCar.from_params(rig, DT), DiscreteAeroFilter.from_params(rig.wing, DT)
 
 
-def test_bag_from_a_truth_mode_rig_is_traced_to_the_bump_stop(tmp_path):
-    from aero_rig_nodes.analysis.discrepancy.identify import identify
-    from aero_rig_nodes.cli.discrepancy import record_from_bag
+# The ISO 8608 class C road at 20 m/s over the standard band (0.011-2.83 cycle/m).
+ROAD_POST = ["profile:=random", "road_class:=C", "vehicle_speed_mps:=20.0", "random_band_hz:=[0.22,56.6]",
+             "duration_s:=20.0", "seed:=4", *(f"{k}:={v}" for k, v in IDEAL_POST.items())]
 
-    bag = tmp_path / "truth"
-    # The ISO 8608 class C road at 20 m/s over the standard band (0.011-2.83 cycle/m).
-    post = ["profile:=random", "road_class:=C", "vehicle_speed_mps:=20.0", "random_band_hz:=[0.22,56.6]",
-            "duration_s:=20.0", "seed:=4",
-            *(f"{k}:={v}" for k, v in IDEAL_POST.items())]
-    plant = [f"effects.bump_stop.{k}:={v}" for k, v in BUMP.items()]
-    run = subprocess.run(["ros2", "run", "aero_rig_nodes", "bringup", "--bag", str(bag), "--timeout", "200",
-                          "--post", *post, "--plant", *plant], capture_output=True, text=True, timeout=260)
+
+def _record_bag(bag, plant=()):
+    """Bring the graph up on the road, record a bag, read it as the analysis does (``analysis.from_bag``)."""
+    from aero_rig_nodes.cli.rig_report import load_input
+
+    cmd = ["ros2", "run", "aero_rig_nodes", "bringup", "--bag", str(bag), "--timeout", "200", "--post", *ROAD_POST]
+    if plant:
+        cmd += ["--plant", *plant]
+    run = subprocess.run(cmd, capture_output=True, text=True, timeout=260)
     assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
-    record = record_from_bag(bag)
+    record = load_input(bag, RigParams.paper())
+    assert record.meta["aero_loop"] == "sampled"  # the rig's loader: the model must close the loop the same way
     rng = np.random.default_rng(0)  # sensor noise, as on a real rig's DAQ
     noisy = {k: v + rng.normal(0, {"tire_force_N": 3.0, "aero_force_N": 0.5}.get(k, 5e-5), v.size)
-             if k != "road_m" else v for k, v in record.channels.items()}
-    record = type(record)(record.time_s, noisy, record.source)
+             if k not in ("road_m", "speed_mps") else v for k, v in record.channels.items()}
+    return dataclasses.replace(record, channels=noisy)
+
+
+def test_bag_from_a_truth_mode_rig_is_traced_to_the_bump_stop(tmp_path):
+    from aero_rig_nodes.analysis.discrepancy.identify import identify
+
+    record = _record_bag(tmp_path / "truth", [f"effects.bump_stop.{k}:={v}" for k, v in BUMP.items()])
     result = identify(record, RigParams.paper())
     assert result.selected.names == ("bump_stop",), (result.status, result.decisions[-5:])
     found = result.selected.added.to_dict()["bump_stop"]
     assert found["gap_m"] == pytest.approx(BUMP["gap_m"], abs=3e-4)
     assert found["stiffness_Npm"] == pytest.approx(BUMP["stiffness_Npm"], rel=0.08)
     assert result.selected.j_hold < result.baseline.j_hold
+
+
+def test_nominal_bag_from_the_rig_graph_is_no_significant_effect(tmp_path):
+    """The nominal plant in the graph's sampled aero loop, with sensor noise: nothing to find."""
+    from aero_rig_nodes.analysis.discrepancy.identify import identify
+    from aero_rig_nodes.analysis.discrepancy.report import to_json_dict
+
+    result = identify(_record_bag(tmp_path / "nominal"), RigParams.paper())
+    data = to_json_dict(result)
+    assert result.status == "no significant effect", result.decisions
+    assert abs(data["baseline"]["holdout_excess_ratio"]) < 0.05 and data["effects"] == []

@@ -27,6 +27,11 @@ What the rig's messages mean, and what becomes of them (msg/*.msg):
   over m_s: negligible).
 * ``aero_force_N`` is AeroLoad k's total force (steady + circulatory + added mass,
   positive down, its mean included); ``speed_mps`` its air speed.
+* The rig's aero loop is sampled: the loader's force over [t_k, t_k+1) comes from
+  CornerState k's heave velocity through the discrete Theodorsen filter
+  (``physics.loop``), so ``meta["aero_loop"] = "sampled"`` and ``meta["rate_hz"]`` its
+  tick rate (``"none"`` without /aero_load: no wing); a model of the record
+  (``analysis.discrepancy``) simulates that loop, not a continuous one.
 
 Anything that would make a silently wrong record (no corner messages, two corners
 mixed, duplicate stamps, a dropped message inside the run, topics that do not
@@ -160,6 +165,7 @@ class BagRecordBuilder:
         stamp0 = int(stamps[lo])
         time_s = (stamps[rows] - stamp0) * 1e-9
         meta = {"stamp0_ns": stamp0, "road_hold_s": dt_ns * 1e-9, "aero": aero is not None,
+                "aero_loop": "sampled" if aero is not None else "none", "rate_hz": NS / dt_ns,
                 "trim_downforce_N": trim_n, "zero_shift_m": {"sprung_m": shift_sprung, "unsprung_m": shift_unsprung},
                 "ticks": n, "messages": {t: c.filled for t, c in self._columns.items()}}
         if post is not None:

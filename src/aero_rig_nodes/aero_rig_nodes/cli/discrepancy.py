@@ -1,12 +1,16 @@
 """discrepancy: measured data -> residual -> missing effect -> corrected model (issue 6).
 
     discrepancy RECORD --nominal params.yaml --json out.json [--params-out corrected.yaml] [--text out.md]
+                [--aero-loop sampled|continuous|none]
     discrepancy FRF.csv --frequency [--json out.json]       # frequency_hz, magnitude_db, phase_deg[, group]
     discrepancy paper-cfd --frequency                         # the paper's CFD points against Theodorsen
     discrepancy --write-example example.csv                   # the docs' worked-example record
 
 RECORD is a CSV following the measured-data contract (``analysis.measured``) or a
-rosbag2 folder recorded by the rig (``/corner_state`` and, with aero, ``/aero_load``).
+rosbag2 folder recorded by the rig (``/corner_state`` and, with aero, ``/aero_load``),
+converted to that contract by ``analysis.from_bag`` (``rig_report.load_input``).
+Models are simulated with the record's aero loop: a rig bag's is the node graph's
+sampled loop, a CSV's the continuous one; ``--aero-loop`` says otherwise.
 ``--nominal`` is a rig params file (plain or ROS 2; an ``effects`` section is the
 nominal's own effects); default: the paper's parameters. The summary goes to stdout,
 progress to stderr. Any error: one line on stderr, exit code 2.
@@ -21,41 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["main", "record_from_bag", "write_example"]
-
-
-def record_from_bag(path: str | Path):
-    """A rig bag as a ``MeasuredRecord`` (model zero = the static equilibrium at trim).
-
-    ``road_m[k]`` is the post displacement held over [t_k, t_k+1), i.e. CornerState
-    k+1's ``road_disp_m``; ``aero_force_N`` is AeroLoad k's total force (computed from
-    CornerState k), matched by ``seq``.
-    """
-    from aero_rig_nodes.analysis.measured import validate
-    from aero_rig_nodes.bagio import BagReader
-
-    with BagReader(path) as bag:
-        topics = bag.topics
-        if "/corner_state" not in topics:
-            raise ValueError(f"{path}: no /corner_state topic (topics: {', '.join(sorted(topics))})")
-        wanted = ["/corner_state"] + (["/aero_load"] if "/aero_load" in topics else [])
-        arrays = bag.arrays(wanted)
-    corner = arrays["/corner_state"]
-    order = np.argsort(corner["seq"], kind="stable")
-    corner = corner[order]
-    seq = corner["seq"].astype(np.int64)
-    if seq.size < 3 or np.any(np.diff(seq) != 1):
-        raise ValueError(f"{path}: /corner_state sequence has gaps or fewer than 3 messages")
-    road = np.append(corner["road_disp_m"][1:], corner["road_disp_m"][-1])
-    channels = {"road_m": road, "sprung_m": corner["sprung_disp_m"], "unsprung_m": corner["unsprung_disp_m"],
-                "tire_force_N": corner["tire_load_change_n"]}
-    if "/aero_load" in arrays and arrays["/aero_load"].size:
-        aero = arrays["/aero_load"]
-        force = dict(zip(aero["seq"].astype(np.int64).tolist(), aero["total_force_n"].tolist()))
-        if all(int(k) in force for k in seq):
-            channels["aero_force_N"] = np.array([force[int(k)] for k in seq])
-    time_s = corner["stamp_ns"].astype(np.float64) * 1e-9
-    return validate(time_s - time_s[0], channels, str(path))
+__all__ = ["main", "write_example"]
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -71,6 +41,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--frequency", action="store_true", help="input is frequency-response data")
     p.add_argument("--fit-fraction", type=float, default=0.6, help="fraction of the record to fit on (default 0.6)")
     p.add_argument("--warmup", type=float, default=1.0, help="seconds ignored at the start (default 1)")
+    p.add_argument("--aero-loop", choices=("sampled", "continuous", "none"),
+                   help="how the aero force reached the car: 'sampled' (the rig graph's loader, force held over "
+                        "each tick from the heave velocity at its start; a bag's default), 'continuous' "
+                        "(Theodorsen at every instant; a CSV's default) or 'none' (no wing)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
 
@@ -127,6 +101,10 @@ def _run(args: argparse.Namespace) -> int:
 
         from aero_rig_nodes.analysis.discrepancy.frequency import (frf_summary_text, identify_frf,
                                                                     load_frf_csv, paper_cfd_frf)
+        if args.params_out:
+            raise ValueError("--params-out applies to time records (an FRF fit does not change the rig model)")
+        if args.aero_loop:
+            raise ValueError("--aero-loop applies to time records (an FRF has no loop)")
         data = paper_cfd_frf() if args.input == "paper-cfd" else load_frf_csv(args.input)
         progress(f"fitting {len(FRF_NAMES())} modifications and their pairs to {data.freq_hz.size} FRF points")
         res = identify_frf(data, rig.wing)
@@ -134,18 +112,18 @@ def _run(args: argparse.Namespace) -> int:
         if args.json_out:
             from aero_rig_nodes.analysis.discrepancy.report import _clean
             Path(args.json_out).write_text(json.dumps(_clean(res.to_dict()), indent=2) + "\n", encoding="utf-8")
-        if args.params_out:
-            raise ValueError("--params-out applies to time records (an FRF fit does not change the rig model)")
     else:
         from aero_rig_nodes.analysis.discrepancy import identify
         from aero_rig_nodes.analysis.discrepancy.report import (summary_text, to_json_dict, write_corrected_params,
                                                                 write_json)
         from aero_rig_nodes.analysis.measured import load_csv
+        from aero_rig_nodes.cli.rig_report import load_input
         path = Path(args.input)
-        record = record_from_bag(path) if path.is_dir() else load_csv(path)
+        record = load_input(path, rig) if path.is_dir() else load_csv(path)
         if not 0.2 <= args.fit_fraction <= 0.9:
             raise ValueError(f"--fit-fraction {args.fit_fraction}: must be in [0.2, 0.9]")
-        ident = identify(record, rig, base, fit_fraction=args.fit_fraction, warmup_s=args.warmup, progress=progress)
+        ident = identify(record, rig, base, fit_fraction=args.fit_fraction, warmup_s=args.warmup, progress=progress,
+                         aero_loop=args.aero_loop)
         progress(f"{ident.status}: {ident.selected.added.describe()} ({ident.problem.n_sims} simulations)")
         data = to_json_dict(ident)
         text = summary_text(ident, data)

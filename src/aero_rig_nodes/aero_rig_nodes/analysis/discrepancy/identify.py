@@ -1,7 +1,8 @@
 """Trace a residual to the effects the model lacks: screen, refine, select (issue 6).
 
-1. **Baseline**: simulate the nominal model (``physics.effects.EffectSimulator``, the
-   Theodorsen aero closed inside) on the measured road; residual per channel, weighted
+1. **Baseline**: simulate the nominal model (``physics.effects.EffectSimulator``) with the
+   record's aero loop (``AERO_LOOPS``: Theodorsen closed continuously, or the rig graph's
+   sampled loop, or no wing) on the measured road; residual per channel, weighted
    by each channel's sensor noise (``residual.noise_sigma``), a constant offset per
    channel (sensor zero) fitted on the fit segment. Cost J = sum (r / sigma)^2.
 2. **Screen** (equation-error-like, SINDy-style): for every library effect, its force
@@ -47,7 +48,8 @@ from ...physics.params import RigParams
 from ..measured import MeasuredRecord
 from .residual import ChannelResidual, analyse_channel, autocorrelation, noise_sigma
 
-__all__ = ["Channel", "CHANNELS", "SelectionRule", "ModelFit", "Identification", "Problem", "identify"]
+__all__ = ["Channel", "CHANNELS", "AERO_LOOPS", "SelectionRule", "ModelFit", "Identification", "Problem",
+           "identify"]
 
 Progress = Callable[[str], None]
 
@@ -67,6 +69,16 @@ CHANNELS = (Channel("sprung", "sprung_m", "sprung_disp_m", "m"),
             Channel("tire_load", "tire_force_N", "tire_load_change_N", "N"),
             Channel("aero_force", "aero_force_N", "aero_force_N", "N"),
             Channel("sprung_acc", "sprung_acc_mps2", "sprung_acc_mps2", "m/s^2"))
+
+
+# How the record's aero force came about -> the simulator's aero mode. ``sampled``: the rig's
+# node graph (the loader's force over a tick from the heave velocity at its start, through the
+# discrete Theodorsen filter; ``physics.loop``), what ``analysis.from_bag`` records in
+# ``meta["aero_loop"]``; ``continuous``: force from the heave velocity at every instant (a
+# DAQ record unless told otherwise); ``none``: no wing (a bag recorded with aero off).
+AERO_LOOPS = {"continuous": "internal", "sampled": "sampled", "none": "none"}
+# Relative precision of the simulated outputs: the floor of a channel's noise sigma.
+NUMERICAL_PRECISION = 1e-9
 
 
 @dataclass(frozen=True)
@@ -120,9 +132,11 @@ class Problem:
     """The record, the nominal model and the cost: fit and held-out segments, weights."""
 
     def __init__(self, record: MeasuredRecord, rig: RigParams, base: EffectSet | None = None, *,
-                 fit_fraction: float = 0.6, warmup_s: float = 1.0, channels: Sequence[str] | None = None) -> None:
+                 fit_fraction: float = 0.6, warmup_s: float = 1.0, channels: Sequence[str] | None = None,
+                 aero_loop: str | None = None) -> None:
         self.record, self.base = record, base or EffectSet()
         self.dt_s = record.dt_s
+        self.aero_loop = _aero_loop(record, aero_loop)
         if record.has("speed_mps"):  # the air speed the wing saw (mean; the model is LTI)
             rig = rig.replace(wing=dataclasses.replace(rig.wing, air_speed_mps=float(np.mean(record["speed_mps"]))))
         self.rig = rig
@@ -138,11 +152,15 @@ class Problem:
         self.fit[start:split], self.hold[split:] = True, True
         self.split, self.start = split, start
         self.sigma = np.ones(len(self.channels))
+        self.noise_free = np.zeros(len(self.channels), bool)  # sigma at the numerical floor (set by identify)
         self.n_sims = 0
 
     # ---- model evaluation ----------------------------------------------------------------
     def simulator(self, added: EffectSet, substeps: int | None = None) -> EffectSimulator:
-        return EffectSimulator(self.rig, self.base + added, self.dt_s, substeps=substeps)
+        loop = self.aero_loop
+        return EffectSimulator(self.rig, self.base + added, self.dt_s, substeps=substeps, aero=AERO_LOOPS[loop["loop"]],
+                               discretisation=loop.get("discretisation", "tustin"),
+                               prewarp_hz=loop.get("prewarp_hz"))
 
     def predict(self, added: EffectSet, upto: int | None = None) -> NDArray[np.float64]:
         self.n_sims += 1
@@ -161,12 +179,18 @@ class Problem:
         return float(np.sum(w[self.fit] ** 2)), float(np.sum(w[self.hold] ** 2))
 
     @property
+    def n_noisy(self) -> int:
+        """Channels whose residual is expected to be unit-variance noise: those with sensor
+        noise (a noise-free channel reproduced to rounding adds ~0 to J, not 1 per sample)."""
+        return int(np.count_nonzero(~self.noise_free)) or len(self.channels)
+
+    @property
     def n_fit(self) -> int:
-        return int(self.fit.sum()) * len(self.channels)
+        return int(self.fit.sum()) * self.n_noisy
 
     @property
     def n_hold(self) -> int:
-        return int(self.hold.sum()) * len(self.channels)
+        return int(self.hold.sum()) * self.n_noisy
 
     def excess(self, j_hold: float) -> float:
         return j_hold / self.n_hold - 1.0
@@ -176,6 +200,31 @@ class Problem:
         w = self.weighted_residual(outputs)[self.hold]
         infl = [1.0 + 2.0 * float(np.sum(autocorrelation(w[:, i], lags))) for i in range(w.shape[1])]
         return max(1.0, float(np.average(infl, weights=np.sum(w**2, axis=0) + 1e-12)))
+
+
+def _aero_loop(record: MeasuredRecord, override: str | None) -> dict:
+    """The aero loop to simulate: ``override`` (e.g. the CLI's ``--aero-loop``), else the
+    record's ``meta["aero_loop"]`` (a rig bag says ``sampled``), else ``continuous``.
+
+    A sampled loop runs at the record's rate (its filter is sampled at ``dt``), so a
+    ``meta["rate_hz"]`` that differs from it (a resampled record) is an error; the
+    filter's ``discretisation`` / ``prewarp_hz`` come from ``meta["aero_discretisation"]`` /
+    ``meta["aero_prewarp_hz"]`` (default: the aero node's, Tustin without pre-warp).
+    """
+    meta = record.meta or {}
+    loop = override or str(meta.get("aero_loop", "continuous"))
+    if loop not in AERO_LOOPS:
+        raise ValueError(f"aero loop {loop!r}: must be one of {', '.join(AERO_LOOPS)}")
+    out: dict = {"loop": loop}
+    if loop == "sampled":
+        rate = float(meta.get("rate_hz", record.rate_hz))
+        if not math.isclose(rate, record.rate_hz, rel_tol=1e-6):
+            raise ValueError(f"{record.source or 'record'}: the aero loop ran at {rate:g} Hz but the record is "
+                             f"at {record.rate_hz:g} Hz; a sampled loop is simulated at the record's own rate")
+        prewarp = meta.get("aero_prewarp_hz")
+        out.update(rate_hz=rate, discretisation=str(meta.get("aero_discretisation", "tustin")),
+                   prewarp_hz=float(prewarp) if prewarp else None)
+    return out
 
 
 # ---- screening ---------------------------------------------------------------------------------
@@ -298,8 +347,7 @@ def refine(problem: Problem, start: EffectSet, *, window_s: float = 8.0, max_nfe
     cache: dict[bytes, NDArray[np.float64]] = {}
 
     def sims(xs: Sequence[NDArray[np.float64]]) -> list[NDArray[np.float64]]:
-        models = [EffectSimulator(problem.rig, problem.base + _set_from(free, x, start), problem.dt_s,
-                                  substeps=substeps) for x in xs]
+        models = [problem.simulator(_set_from(free, x, start), substeps=substeps) for x in xs]
         problem.n_sims += len(xs)
         return [r.outputs for r in run_batch(models, problem.road[:upto])]
 
@@ -331,7 +379,7 @@ def refine(problem: Problem, start: EffectSet, *, window_s: float = 8.0, max_nfe
     out = problem.predict(added)
     j_fit, j_hold = problem.costs(out)
     infl = problem.inflation(out)
-    dof = max(fit.sum() * len(problem.channels) - len(free), 1)
+    dof = max(fit.sum() * problem.n_noisy - len(free), 1)
     stderr: dict[str, dict[str, float]] = {}
     try:
         cov = np.linalg.pinv(sol.jac.T @ sol.jac) * (2 * sol.cost / dof) * infl
@@ -380,24 +428,38 @@ def accept(problem: Problem, model: ModelFit, parent: ModelFit, infl: float, rul
 
 def identify(record: MeasuredRecord, rig: RigParams, base: EffectSet | None = None, *,
              fit_fraction: float = 0.6, warmup_s: float = 1.0, rule: SelectionRule | None = None,
-             n_refine: int = 4, library: Sequence[str] | None = None, progress: Progress | None = None
-             ) -> Identification:
-    """Run the whole loop on one record (see the module docstring)."""
+             n_refine: int = 4, library: Sequence[str] | None = None, progress: Progress | None = None,
+             aero_loop: str | None = None) -> Identification:
+    """Run the whole loop on one record (see the module docstring).
+
+    ``aero_loop`` (``AERO_LOOPS``) overrides the record's ``meta["aero_loop"]``; every
+    model, nominal and candidate, is simulated with that loop.
+    """
     rule = rule or SelectionRule()
     say = progress or (lambda _msg: None)
-    problem = Problem(record, rig, base, fit_fraction=fit_fraction, warmup_s=warmup_s)
+    problem = Problem(record, rig, base, fit_fraction=fit_fraction, warmup_s=warmup_s, aero_loop=aero_loop)
     exclude = [n for n in REGISTRY if (library is not None and n not in library) or n in problem.base]
     say(f"baseline: nominal model on {len(record)} samples at {record.rate_hz:.0f} Hz, "
-        f"channels {', '.join(c.name for c in problem.channels)}")
+        f"channels {', '.join(c.name for c in problem.channels)}, {describe_aero_loop(problem.aero_loop)}")
     out0 = problem.predict(EffectSet())
     r0 = problem.y - out0[:, problem.cols]
-    problem.sigma = np.array([noise_sigma(r0[problem.start:, i], record.rate_hz) for i in range(r0.shape[1])])
-    problem.sigma = np.where(problem.sigma > 0, problem.sigma, 1.0)
+    raw = np.array([noise_sigma(r0[problem.start:, i], record.rate_hz) for i in range(r0.shape[1])])
+    # A channel without sensor noise (a simulated rig's bag) that the nominal reproduces to rounding
+    # would get a sigma of rounding error; the model's numerical precision is the floor.
+    spread = np.std(problem.y[problem.start:], axis=0)
+    floor = NUMERICAL_PRECISION * np.where(spread > 0, spread, 1.0)
+    problem.sigma = np.maximum(raw, floor)
+    problem.noise_free = raw < floor
     j_fit, j_hold = problem.costs(out0)
     baseline = ModelFit(EffectSet(), j_fit, j_hold, 0, stage="nominal")
     infl0 = problem.inflation(out0)
     decisions = [f"baseline held-out excess ratio X = {problem.excess(j_hold):.4g} "
                  f"(noise-like if <= {rule.noise_excess:g}); residual inflation N/N_eff = {infl0:.3g}"]
+    if problem.noise_free.any():
+        decisions.append(f"no sensor noise above the model's numerical precision on "
+                         f"{', '.join(c.name for c, low in zip(problem.channels, problem.noise_free) if low)}: "
+                         f"sigma set to {NUMERICAL_PRECISION:g} of the channel's spread, the channel "
+                         "not counted in the noise-only expectation of J")
     candidates: list[ModelFit] = []
     rows: list[dict] = []
     selected = baseline
@@ -464,6 +526,16 @@ def identify(record: MeasuredRecord, rig: RigParams, base: EffectSet | None = No
     out_final = problem.predict(selected.added) if selected is not baseline else out0
     return Identification(problem, status, baseline, selected, rows, candidates, decisions,
                           _residuals(problem, out0), _residuals(problem, out_final), rule)
+
+
+def describe_aero_loop(loop: Mapping) -> str:
+    if loop["loop"] == "sampled":
+        warp = f", pre-warped at {loop['prewarp_hz']:g} Hz" if loop.get("prewarp_hz") else ""
+        return (f"the rig's sampled aero loop (force held over each {1e3 / loop['rate_hz']:g} ms tick from the heave "
+                f"velocity at its start, {loop['discretisation']} Theodorsen filter{warp})")
+    if loop["loop"] == "none":
+        return "no wing (no aero loop)"
+    return "the continuous aero loop (Theodorsen closed in the model)"
 
 
 def _residuals(problem: Problem, outputs: NDArray[np.float64]) -> dict[str, ChannelResidual]:

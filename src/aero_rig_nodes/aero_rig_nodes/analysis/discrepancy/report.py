@@ -3,6 +3,8 @@
 JSON keys (all per-channel numbers keyed by channel name: sprung, unsprung, tire_load,
 aero_force, sprung_acc as present; NRMSE = RMS(residual) / std(measured)):
 
+* ``aero_loop``: how every model was simulated (``loop``: continuous | sampled | none;
+  for sampled its ``rate_hz``, ``discretisation``, ``prewarp_hz``);
 * ``status``: "no significant effect" | "effects found" | "effects found; unexplained
   residual remains" | "unexplained residual";
 * ``baseline`` / ``final``: ``nrmse``, ``rms`` (after the warm-up), ``fit`` and
@@ -29,7 +31,7 @@ from scipy import stats
 
 from ...physics.effects import REGISTRY, EffectSet, write_params_yaml
 from ...physics.effects.parameter_errors import ParameterErrorEffect
-from .identify import Identification, ModelFit, corrected_model
+from .identify import Identification, ModelFit, corrected_model, describe_aero_loop
 from .residual import ChannelResidual, nrmse, rms
 
 __all__ = ["to_json_dict", "write_json", "summary_text", "write_corrected_params", "signature"]
@@ -109,7 +111,7 @@ def to_json_dict(ident: Identification) -> dict[str, Any]:
     p = ident.problem
     data: dict[str, Any] = {
         "source": p.record.source, "status": ident.status, "rate_hz": p.record.rate_hz, "n_samples": len(p.record),
-        "channels": [c.name for c in p.channels],
+        "channels": [c.name for c in p.channels], "aero_loop": dict(p.aero_loop),
         "segments": {"warmup_s": p.start * p.dt_s, "fit_s": [p.start * p.dt_s, p.split * p.dt_s],
                      "holdout_s": [p.split * p.dt_s, len(p.road) * p.dt_s]},
         "noise_sigma": {c.name: float(s) for c, s in zip(p.channels, p.sigma)},
@@ -174,7 +176,8 @@ def summary_text(ident: Identification, data: dict[str, Any] | None = None) -> s
     lines = [f"# Discrepancy report: {p.record.source or 'record'}", "",
              f"{len(p.record)} samples at {p.record.rate_hz:.0f} Hz; fit {data['segments']['fit_s'][0]:.1f}-"
              f"{data['segments']['fit_s'][1]:.1f} s, held out {data['segments']['holdout_s'][0]:.1f}-"
-             f"{data['segments']['holdout_s'][1]:.1f} s; nominal effects: {p.base.describe()}.", "",
+             f"{data['segments']['holdout_s'][1]:.1f} s; nominal effects: {p.base.describe()}; "
+             f"models simulated with {describe_aero_loop(p.aero_loop)}.", "",
              f"**Status: {ident.status}**", ""]
     if data["effects"]:
         lines += ["| effect | parameter | value | s.e. | bounds |", "|---|---|---|---|---|"]

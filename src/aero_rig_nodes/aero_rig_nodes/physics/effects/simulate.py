@@ -16,6 +16,22 @@ Integrator (stated, the same offline and streaming):
 * The road velocity (tyre damping) is the backward difference of the held road
   samples (from 0 before the first), held over the step: ``road_velocity``.
 
+Aero loop (``aero``): ``internal`` closes Theodorsen inside the continuous model (the
+force follows the heave velocity at every instant: a car on a road, or a rig whose
+loaders act continuously); ``sampled`` is the rig's node graph (``physics.loop``): the
+aero loader's force over [t_k, t_k+1) is the discrete Theodorsen filter
+(``discretise.sample_circulatory``, as the aero node runs it) on the heave velocity
+sampled at t_k, held by the plant over the tick, with the wing's added mass in the
+sprung mass. Still LTI without nonlinear effects: the car's ZOH map and the filter
+form one discrete closed loop (``node_loop_ss``'s form, here with the linear
+effects), run modally. With nonlinear effects the filter steps once per tick and the
+held forces per sub-step. In ``sampled`` mode the outputs follow the rig's recording
+(``analysis.from_bag``): accelerations, and the added-mass part m_a y1'' of
+``aero_force_N``, are left limits at t_k (the inputs held over the tick before, as
+CornerState k and AeroLoad k carry them); the tyre load is the right limit (road of
+t_k), as the bag conversion rebuilds it. ``external`` takes ``downforce_N`` from
+outside (the plant node); ``none`` has no wing at all.
+
 Offline (``EffectSimulator.run``) the linear response is computed by
 ``ModalSimulator`` (C loops), and only the nonlinear force feedback is stepped in
 Python, in modal coordinates and batched over parameter variants (``run_batch``:
@@ -37,6 +53,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..aero import TimeDomainModel, added_mass_kg, circulatory_ss
+from ..discretise import Method, sample_circulatory
 from ..errors import ParameterError, PhysicsError
 from ..modal import ModalSimulator, discretise_exact
 from ..params import RigParams
@@ -49,11 +66,14 @@ from .effect_set import EffectSet
 __all__ = ["AeroMode", "MODEL_OUTPUTS", "SIM_INPUTS", "road_velocity", "effect_ss", "SimResult",
            "EffectSimulator", "run_batch", "TruthQuarterCar", "scheme_error"]
 
-AeroMode = Literal["internal", "external", "none"]
+AeroMode = Literal["internal", "sampled", "external", "none"]
 SIM_INPUTS = ("road_m", "road_vel_mps") + FORCE_FIELDS
 MODEL_OUTPUTS = OUTPUTS + ("aero_force_N", "aero_circulatory_N")
 _N_MECH = 4
 _ZERO = Forces._field_defaults["suspension_N"]  # the default "no force" of every Forces field
+_ACC_ROWS = [MODEL_OUTPUTS.index("sprung_acc_mps2"), MODEL_OUTPUTS.index("unsprung_acc_mps2")]
+_AERO_ROW = MODEL_OUTPUTS.index("aero_force_N")
+_DOWNFORCE_IN = len(SIM_INPUTS)  # the held loader force's column in the external system's inputs
 
 
 def road_velocity(road_m: ArrayLike, dt_s: float) -> NDArray[np.float64]:
@@ -77,8 +97,11 @@ def effect_ss(rig: RigParams, terms: LinearTerms | None = None, aero: AeroMode =
     wing = rig.wing if aero != "none" else None
     mech = mechanical_ss(qc, wing)
     a, b, c, d = (np.asarray(m, float) for m in (mech.A, mech.B, mech.C, mech.D))
+    # An upward force on the unsprung mass acts like the road input over kt, except in the outputs
+    # where the road enters kinematically (tyre compression, tyre load): there it has no feedthrough.
     b_down, b_up_u = b[:, 1], b[:, 0] / qc.tire_stiffness_Npm
     d_down, d_up_u = d[:, 1], d[:, 0] / qc.tire_stiffness_Npm
+    d_up_u[[OUTPUTS.index("tire_compression_m"), OUTPUTS.index("tire_load_change_N")]] = 0.0
     # Force columns in FORCE_FIELDS order: suspension, tire, sprung (down), unsprung (down), aero (down).
     bf = np.column_stack([-b_down - b_up_u, b_up_u, b_down, -b_up_u, b_down])
     df = np.column_stack([-d_down - d_up_u, d_up_u, d_down, -d_up_u, d_down])
@@ -188,16 +211,22 @@ def _substeps_for(rig: RigParams, effects: EffectSet, dt_s: float) -> int:
 class EffectSimulator:
     """Offline simulator of (rig, effects) at ``dt_s``: ``run(road) -> SimResult``, from rest.
 
-    ``aero``: ``internal`` (Theodorsen closed inside, no loop delay: the reference for
-    fitting), ``external`` (``downforce_N`` from outside, as the plant node), ``none``.
+    ``aero``: ``internal`` (Theodorsen closed inside, no loop delay: a car on the road,
+    or a DAQ record of a rig whose loaders act continuously), ``sampled`` (the node
+    graph's sampled aero loop at ``dt_s``, its filter sampled by ``discretisation`` /
+    ``prewarp_hz`` as the aero node's parameters say; module docstring), ``external``
+    (``downforce_N`` from outside, as the plant node), ``none``.
     """
 
     def __init__(self, rig: RigParams, effects: EffectSet | None, dt_s: float, *, aero: AeroMode = "internal",
-                 model: TimeDomainModel = "jones_low_k", substeps: int | None = None) -> None:
+                 model: TimeDomainModel = "jones_low_k", substeps: int | None = None,
+                 discretisation: Method = "tustin", prewarp_hz: float | None = None) -> None:
         if not (np.isfinite(dt_s) and dt_s > 0):
             raise ParameterError(f"dt_s = {dt_s!r}: must be > 0")
+        if aero not in ("internal", "sampled", "external", "none"):
+            raise ParameterError(f"aero = {aero!r}: must be 'internal', 'sampled', 'external' or 'none'")
         self.rig, self.effects, self.dt_s, self.aero = rig, effects or EffectSet(), float(dt_s), aero
-        self.sysc = effect_ss(rig, self.effects.linear_terms(), aero, model)
+        self.sysc = effect_ss(rig, self.effects.linear_terms(), "external" if aero == "sampled" else aero, model)
         self._nonlinear = self.effects.nonlinear()
         self.substeps = int(substeps) if substeps else _substeps_for(rig, self.effects, self.dt_s)
         if self.substeps < 1:
@@ -209,6 +238,8 @@ class EffectSimulator:
         used = sorted({FORCE_FIELDS.index(f) for e, _ in self._nonlinear for f in e.acts_on})
         self._used = used
         self._force_sim: ModalSimulator | None = None
+        self._loop = (_SampledLoop(self, sample_circulatory(rig.wing, self.dt_s, discretisation, prewarp_hz, model))
+                      if aero == "sampled" else None)
 
     # ---- offline -----------------------------------------------------------------------
     def _extra_inputs(self, n: int, downforce_N: ArrayLike | None) -> list[NDArray[np.float64]]:
@@ -223,6 +254,8 @@ class EffectSimulator:
         """Outputs (N, len(MODEL_OUTPUTS)) of the linear part to held ``FORCE_FIELDS`` inputs
         (N, 5) from rest with no road: the sensitivity of the outputs to an added force
         (the nonlinear effects' own feedback is left out, a linearisation)."""
+        if self._loop is not None:
+            return self._loop.force_response(np.asarray(forces, float))
         if self._force_sim is None:
             ad, bd, _ = discretise_exact(self.sysc.A, self.sysc.B, self.dt_s, "zoh")
             self._force_sim = ModalSimulator(ad, bd[:, 2:7], self._c, self._d[:, 2:7])
@@ -245,6 +278,10 @@ def run_batch(sims: Sequence[EffectSimulator], road_m: ArrayLike,
     if any(nm != names[0] for nm in names) or any(s.substeps != first.substeps or s.dt_s != dt for s in sims):
         raise PhysicsError("run_batch: simulators must share nonlinear effects, dt and substeps")
     ns = first.substeps if first._nonlinear else 1
+    if any((s.aero == "sampled") != (first.aero == "sampled") for s in sims):
+        raise PhysicsError("run_batch: simulators must share the aero loop")
+    if first.aero == "sampled":
+        return _run_sampled(sims, road, rvel, ns)
     u_road = np.column_stack([road, rvel] + first._extra_inputs(n, downforce_N))
     road_cols = [0, 1] + ([7] if first.aero == "external" else [])
     results: list[SimResult] = []
@@ -260,7 +297,7 @@ def run_batch(sims: Sequence[EffectSimulator], road_m: ArrayLike,
                               np.zeros((_N_MECH, len(road_cols))))
         bases.append(mech.run(u_sub))
     base = np.stack(bases)                                   # (K, N*ns, 4)
-    forces = _feedback_loop(sims, base, np.repeat(road, ns), np.repeat(rvel, ns))  # (K, N*ns, nf)
+    forces, _ = _feedback_loop(sims, base, np.repeat(road, ns), np.repeat(rvel, ns))  # (K, N*ns, nf)
     for i, s in enumerate(sims):
         u_all = np.zeros((n * ns, s._bd.shape[1]))
         u_all[:, road_cols] = u_sub
@@ -273,16 +310,25 @@ def run_batch(sims: Sequence[EffectSimulator], road_m: ArrayLike,
 
 
 def _feedback_loop(sims: Sequence[EffectSimulator], base: NDArray[np.float64], road: NDArray[np.float64],
-                   rvel: NDArray[np.float64]) -> NDArray[np.float64]:
+                   rvel: NDArray[np.float64], matrices: tuple[NDArray[np.float64], ...] | None = None,
+                   period: int = 1) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
     """The nonlinear forces step by step: x_f(k+1) = Ad x_f(k) + Bf f(k), x = x_lin + x_f.
 
     Only the force-driven part x_f is stepped here (the road response ``base`` came
     from the modal simulator); all variants advance together (batched matmul).
+    ``matrices = (Ad, Ad_first, Bf)`` (each stacked over the variants) make the step
+    periodic: ``Ad_first`` on every ``period``-th step (the sampled aero loop's tick
+    boundary); then the state at those steps is returned too, (K, N / period, n).
     """
     k_var, n, _ = base.shape
     used = sims[0]._used
-    ad = np.stack([s._ad for s in sims])                                   # (K, n, n)
-    bf = np.stack([s._bd[:, [2 + j for j in used]] for s in sims])         # (K, n, nf)
+    if matrices is None:
+        ad = np.stack([s._ad for s in sims])                               # (K, n, n)
+        bf = np.stack([s._bd[:, [2 + j for j in used]] for s in sims])     # (K, n, nf)
+        ad_first = ad
+    else:
+        ad, ad_first, bf = matrices
+    snaps = None if matrices is None else np.zeros((n // period, k_var, ad.shape[1]))
     effects = [s._nonlinear for s in sims]
     plist = [(effect, {name: np.array([eff[j][1][name] for eff in effects]) for name in p0})
              for j, (effect, p0) in enumerate(effects[0])]
@@ -293,6 +339,11 @@ def _feedback_loop(sims: Sequence[EffectSimulator], base: NDArray[np.float64], r
     mech = x[:, :_N_MECH, 0].T                                             # view (4, K)
     tmp1, tmp2 = np.empty_like(x), np.empty_like(x)
     for k in range(n):
+        a_k = ad
+        if k % period == 0:
+            a_k = ad_first
+            if snaps is not None:
+                snaps[k // period] = x[:, :, 0]
         y1, y2, v1, v2 = base_t[k] + mech
         sig = Signals(y1, y2, v1, v2, road[k], rvel[k])
         f = out[k]
@@ -302,10 +353,147 @@ def _feedback_loop(sims: Sequence[EffectSimulator], base: NDArray[np.float64], r
                 value = forces[field_i]
                 if value is not _ZERO:
                     f[:, col, 0] += value
-        np.matmul(ad, x, out=tmp1)
+        np.matmul(a_k, x, out=tmp1)
         np.matmul(bf, f, out=tmp2)
         np.add(tmp1, tmp2, out=x)
-    return out[..., 0].transpose(1, 0, 2)
+    return out[..., 0].transpose(1, 0, 2), (None if snaps is None else snaps.transpose(1, 0, 2))
+
+
+# ---- the rig's sampled aero loop ------------------------------------------------------------
+class _SampledLoop:
+    """The car (ZOH at the tick, linear effects in) closed with the discrete aero filter.
+
+    State [x (the car's, ``effect_ss(..., "external")``), z (filter)]; over tick k the
+    loader's force F_k = Cf z_k + Df v1(t_k) is held (``DiscreteAeroFilter``'s
+    same-tick output), then z_k+1 = Af z_k + Bf v1(t_k): ``physics.loop.node_loop_ss``
+    with the effects' car. Inputs [road, road velocity, FORCE_FIELDS] held over the
+    tick; outputs MODEL_OUTPUTS (right limits) + F_k.
+    """
+
+    def __init__(self, sim: EffectSimulator, filt: control.StateSpace) -> None:
+        nx = sim.sysc.nstates
+        nz = filt.nstates
+        af = np.asarray(filt.A, float).reshape(nz, nz)
+        bfz = np.asarray(filt.B, float).reshape(nz)
+        cf = np.asarray(filt.C, float).reshape(nz)
+        df = float(np.asarray(filt.D, float).reshape(()))
+        self.nx, self.nz = nx, nz
+        sel = np.zeros(nx)
+        sel[SPRUNG_VEL] = 1.0
+        self.force_row = np.concatenate([df * sel, cf])                       # F_k = force_row @ [x; z]
+        ad, bd, _ = discretise_exact(sim.sysc.A, sim.sysc.B, sim.dt_s, "zoh")
+        c, d = sim._c, sim._d
+        na = nx + nz
+        a = np.zeros((na, na))
+        a[:nx, :nx] = ad
+        a[:nx] += np.outer(bd[:, _DOWNFORCE_IN], self.force_row)
+        a[nx:, :nx], a[nx:, nx:] = np.outer(bfz, sel), af
+        self.a = a
+        self.b = np.vstack([bd[:, :_DOWNFORCE_IN], np.zeros((nz, _DOWNFORCE_IN))])
+        self.c = np.vstack([np.hstack([c, np.zeros((c.shape[0], nz))]) + np.outer(d[:, _DOWNFORCE_IN], self.force_row),
+                            self.force_row])
+        self.d = np.vstack([d[:, :_DOWNFORCE_IN], np.zeros((1, _DOWNFORCE_IN))])
+        self._d_acc = d[_ACC_ROWS]                                              # (2, 8)
+        self._m_a = added_mass_kg(sim.rig.wing)
+        self._force_sim: ModalSimulator | None = None
+        if sim._nonlinear:
+            self._substep_matrices(sim, af, bfz, sel)
+
+    def _substep_matrices(self, sim: EffectSimulator, af: NDArray[np.float64], bfz: NDArray[np.float64],
+                          sel: NDArray[np.float64]) -> None:
+        """Sub-step maps: the car's state at sub-step j of a tick from its start (``phi``,
+        ``gam`` on [road, road velocity, F]) and the periodic step of the force-driven
+        part, state [x, z, F held]: ``first`` (tick boundary: F and z update, then a
+        sub-step) and ``step`` (a sub-step: x only)."""
+        nx, nz, ns = self.nx, self.nz, sim.substeps
+        ad_h, bd_h = sim._ad, sim._bd
+        cols = [0, 1, _DOWNFORCE_IN]
+        self.phi, self.gam = [], []
+        power, acc = np.eye(nx), np.zeros((nx, 3))
+        for _ in range(ns):
+            self.phi.append(power[:_N_MECH].copy())
+            self.gam.append(acc[:_N_MECH].copy())
+            acc = ad_h @ acc + bd_h[:, cols]
+            power = ad_h @ power
+        m = nx + nz + 1
+        step = np.eye(m)
+        step[:nx, :nx], step[:nx, -1] = ad_h, bd_h[:, _DOWNFORCE_IN]
+        tick = np.eye(m)
+        tick[nx:nx + nz] = 0.0
+        tick[nx:nx + nz, :nx], tick[nx:nx + nz, nx:nx + nz] = np.outer(bfz, sel), af
+        tick[-1] = 0.0
+        tick[-1, :nx + nz] = self.force_row
+        self.step, self.first = step, step @ tick
+        self.bf = np.vstack([bd_h[:, [2 + j for j in sim._used]], np.zeros((nz + 1, len(sim._used)))])
+
+    def rig_outputs(self, y: NDArray[np.float64], u_first: NDArray[np.float64],
+                    u_last: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Right-limit outputs ``y`` (N, MODEL_OUTPUTS) at t_k from the inputs held over tick k
+        (``u_first``: its first sub-step, [road, road vel, FORCE_FIELDS, F]) -> the rig's
+        convention: accelerations and the added-mass force with tick k-1's last inputs."""
+        prev = np.vstack([np.zeros((1, u_last.shape[1])), u_last[:-1]])
+        jump = (u_first - prev) @ self._d_acc.T
+        y[:, _ACC_ROWS] -= jump
+        y[:, _AERO_ROW] -= self._m_a * jump[:, 0]
+        return y
+
+    def inputs(self, road: NDArray[np.float64], rvel: NDArray[np.float64], forces: NDArray[np.float64] | None,
+               applied: NDArray[np.float64]) -> NDArray[np.float64]:
+        u = np.zeros((applied.size, _DOWNFORCE_IN + 1))
+        u[:, 0], u[:, 1], u[:, -1] = road, rvel, applied
+        if forces is not None:
+            u[:, 2:_DOWNFORCE_IN] = forces
+        return u
+
+    def force_response(self, forces: NDArray[np.float64]) -> NDArray[np.float64]:
+        if self._force_sim is None:
+            self._force_sim = ModalSimulator(self.a, self.b[:, 2:], self.c, self.d[:, 2:])
+        y = np.array(self._force_sim.run(forces))
+        zero = np.zeros(forces.shape[0])
+        u = self.inputs(zero, zero, forces, y[:, -1])
+        return self.rig_outputs(np.ascontiguousarray(y[:, :-1]), u, u)
+
+
+def _run_sampled(sims: Sequence[EffectSimulator], road: NDArray[np.float64], rvel: NDArray[np.float64],
+                 ns: int) -> list[SimResult]:
+    """``run_batch`` with the rig's sampled aero loop (``_SampledLoop``)."""
+    n = road.size
+    u_road = np.column_stack([road, rvel])
+    first = sims[0]
+    results: list[SimResult] = []
+    if not first._nonlinear:
+        for s in sims:
+            loop = s._loop
+            y = np.array(ModalSimulator(loop.a, loop.b[:, :2], loop.c, loop.d[:, :2]).run(u_road))
+            u = loop.inputs(road, rvel, None, y[:, -1])
+            out = loop.rig_outputs(np.ascontiguousarray(y[:, :-1]), u, u)
+            results.append(SimResult(out, np.zeros((n, len(FORCE_FIELDS))), 1))
+        return results
+    ticks, bases = [], []
+    for s in sims:
+        loop = s._loop
+        na = loop.nx + loop.nz
+        xt = np.array(ModalSimulator(loop.a, loop.b[:, :2], np.vstack([np.eye(na), loop.force_row]),
+                                     np.zeros((na + 1, 2))).run(u_road))            # [x, z, F] at each tick
+        w = np.column_stack([road, rvel, xt[:, -1]])
+        sub = np.empty((n, ns, _N_MECH))
+        for j in range(ns):
+            sub[:, j] = xt[:, :loop.nx] @ loop.phi[j].T + w @ loop.gam[j].T
+        ticks.append(xt)
+        bases.append(sub.reshape(n * ns, _N_MECH))
+    matrices = tuple(np.stack([getattr(s._loop, name) for s in sims]) for name in ("step", "first", "bf"))
+    forces, snaps = _feedback_loop(sims, np.stack(bases), np.repeat(road, ns), np.repeat(rvel, ns), matrices, ns)
+    for i, s in enumerate(sims):
+        loop, xt = s._loop, ticks[i]
+        na = loop.nx + loop.nz
+        state = xt[:, :na] + snaps[i][:, :na]
+        applied = xt[:, -1] + snaps[i][:, :na] @ loop.force_row
+        f5_first, f5_last = (np.zeros((n, len(FORCE_FIELDS))) for _ in range(2))
+        f5_first[:, s._used], f5_last[:, s._used] = forces[i, ::ns], forces[i, ns - 1::ns]
+        u_first, u_last = loop.inputs(road, rvel, f5_first, applied), loop.inputs(road, rvel, f5_last, applied)
+        y = state[:, :loop.nx] @ s._c.T + u_first @ s._d.T
+        results.append(SimResult(loop.rig_outputs(y, u_first, u_last), f5_first, ns))
+    return results
 
 
 # ---- streaming ------------------------------------------------------------------------------
@@ -324,6 +512,9 @@ class TruthQuarterCar:
 
     def __init__(self, rig: RigParams, effects: EffectSet | None, dt_s: float, *, aero: AeroMode = "external",
                  model: TimeDomainModel = "jones_low_k", substeps: int | None = None) -> None:
+        if aero == "sampled":
+            raise ParameterError("TruthQuarterCar: aero = 'sampled' is the offline twin of the node loop; "
+                                 "the streaming car takes the loader's force with aero = 'external'")
         self._sim = EffectSimulator(rig, effects, dt_s, aero=aero, model=model, substeps=substeps)
         self.rig, self.effects, self.dt_s = rig, self._sim.effects, self._sim.dt_s
         self.static_tire_load_N = static_tire_load_N(rig, with_downforce=aero != "none")
