@@ -90,7 +90,7 @@ class AeroLoader(Node):
         if k <= self.last_seq:
             return  # duplicate or late: the filter steps once per tick
         self.last_seq = k
-        if self.guard.accept(msg, self.events, view_time(msg)):
+        if self.guard.accept(msg, self.events, lambda: view_time(msg)):
             self.held = (msg.sprung_vel_mps, msg.sprung_acc_mps2)
         vel, acc = self.held  # a rejected tick holds the last valid heave state
         circulatory, added = self.filter.step(vel), self.added_mass_kg * acc

@@ -116,14 +116,14 @@ class QuarterCarPlant(Node):
     # lockstep goes on and nothing non-finite or out of range reaches the model.
     def _on_post(self, raw: bytes) -> None:
         msg = POST.decode(raw)
-        if self.post_guard.accept(msg, self.events, view_time(msg)):
+        if self.post_guard.accept(msg, self.events, lambda: view_time(msg)):
             self.held_road_m = msg.displacement_m
         self.posts.put(msg.seq, self.held_road_m)
         self._advance()
 
     def _on_aero(self, raw: bytes) -> None:
         msg = AERO.decode(raw)
-        if self.aero_guard.accept(msg, self.events, view_time(msg)):
+        if self.aero_guard.accept(msg, self.events, lambda: view_time(msg)):
             self.held_force_n = msg.steady_force_n + msg.circulatory_force_n - self.trim_steady_n
         self.loads.put(msg.seq, self.held_force_n)
         self._advance()

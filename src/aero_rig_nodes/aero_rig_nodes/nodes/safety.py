@@ -98,10 +98,15 @@ class InputGuard:
         return None
 
     def accept(self, msg, events: EventPublisher, stamp) -> bool:
-        """True if `msg` (a message or a decoded view) may be used; else report it."""
+        """True if `msg` (a message or a decoded view) may be used; else report it.
+
+        `stamp` is a Time or a callable giving one (built only for a rejection: the hot
+        path of every tick goes through here).
+        """
         why = self.reason(msg)
         if why is None:
             return True
+        stamp = stamp() if callable(stamp) else stamp
         self.rejected += 1
         events.publish(RigEvent.SEVERITY_WARN, "rejected_input",
                        f"rejected {why} (seq {getattr(msg, 'seq', '?')}); not integrated, "
