@@ -29,7 +29,7 @@ from aero_rig_nodes.nodes.common import (
 from aero_rig_nodes.nodes.conversions import CORNER, encode_aero, tick_time, view_time
 from aero_rig_nodes.nodes.gate import OutputGate
 from aero_rig_nodes.nodes.safety import EventPublisher, InputGuard, Interlock
-from aero_rig_nodes.physics.aero import added_mass_kg, steady_downforce_N
+from aero_rig_nodes.physics.aero import added_mass_downforce_N, steady_downforce_N
 from aero_rig_nodes.physics.discretise import DiscreteAeroFilter, require_rate
 from aero_rig_nodes.physics.errors import ParameterError
 
@@ -58,7 +58,6 @@ class AeroLoader(Node):
         self.dt_s = round(1e9 / p["rate_hz"]) * 1e-9
         self.dt_ns = round(1e9 / p["rate_hz"])
         self.filter = self._build_filter(self.wing)
-        self.added_mass_kg = added_mass_kg(self.wing)
         self.steady_n = steady_downforce_N(self.wing)
 
         depth = p["queue_depth"]
@@ -93,7 +92,7 @@ class AeroLoader(Node):
         if self.guard.accept(msg, self.events, lambda: view_time(msg)):
             self.held = (msg.sprung_vel_mps, msg.sprung_acc_mps2)
         vel, acc = self.held  # a rejected tick holds the last valid heave state
-        circulatory, added = self.filter.step(vel), self.added_mass_kg * acc
+        circulatory, added = self.filter.step(vel), float(added_mass_downforce_N(self.wing, acc))
         out = encode_aero(k, self.dt_ns, self.loader_id, self.steady_n, circulatory, added, self.wing.air_speed_mps)
         self.interlock.check(self.steady_n + circulatory + added, self.events, lambda: tick_time(k, self.dt_ns))
         self.pending.append(out)
@@ -116,7 +115,7 @@ class AeroLoader(Node):
         wing = dataclasses.replace(self.wing, air_speed_mps=float(speed_mps))
         state = self.filter.state
         new = self._build_filter(wing)
-        new._z[:] = state  # wake states carry over (see module docstring)
+        new.reset(state)  # wake states carry over (see module docstring)
         self.wing, self.filter, self.steady_n = wing, new, steady_downforce_N(wing)
 
     def _on_air_speed(self, msg: Float64) -> None:

@@ -85,9 +85,10 @@ class DiscreteAeroFilter:
         self._z, self._tmp = self._tmp, self._z
         return force
 
-    def reset(self) -> None:
-        """Back to rest (zero wake states)."""
-        self._z[:] = 0.0
+    def reset(self, state: ArrayLike | None = None) -> None:
+        """Back to rest (zero wake states), or to a given state (e.g. carried over when
+        the filter is rebuilt for a new air speed)."""
+        self._z[:] = 0.0 if state is None else np.asarray(state, float)
 
     @property
     def state(self) -> NDArray[np.float64]:
