@@ -16,6 +16,9 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 90))
 os.environ.setdefault("ROS_LOG_DIR", tempfile.mkdtemp(prefix="aero_rig_roslog_"))
 os.environ.setdefault("MPLBACKEND", "Agg")
+# UDP loopback only, no shared memory: tests kill processes on purpose, and the Fast DDS
+# shared-memory segments those leave behind can leave a later participant deaf.
+os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import pytest  # noqa: E402

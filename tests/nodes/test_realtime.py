@@ -21,12 +21,15 @@ def test_realtime_graph_ticks_on_the_wall_clock_and_counts_what_it_missed(rig_gr
                       post={**IDEAL_POST, "timing": "realtime", "profile": "sine", "amplitude_m": 0.002,
                             "frequency_hz": 2.0, "duration_s": 10.0},
                       plant={"timing": "realtime"})
-    end = time.perf_counter() + 1.0
+    start = time.perf_counter()
+    end = start + 1.0
     stats = spin_realtime(graph.executor, 1 / 250.0, [graph.post.realtime_tick, graph.plant.realtime_tick],
                           lambda: time.perf_counter() < end)
+    elapsed = time.perf_counter() - start
     summary = stats.summary()
     assert summary["ticks"] == graph.plant.k == graph.post.k > 0
-    assert summary["ticks"] + summary["skipped_deadlines"] <= 1.0 * 250 + 2  # never more ticks than deadlines
+    # never more ticks (run or skipped) than deadlines that passed while it ran
+    assert summary["ticks"] + summary["skipped_deadlines"] <= elapsed * 250 + 2
     assert 0 <= graph.plant.stale_inputs <= summary["ticks"]
     assert all(math.isfinite(summary[k]) for k in ("achieved_rate_hz", "period_p50_ms", "period_p99_ms"))
     graph.spin_until(lambda: len(graph.corners) >= summary["ticks"] - 5, 5)
