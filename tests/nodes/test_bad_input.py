@@ -145,7 +145,7 @@ def test_air_speed_change_at_run_time_rescales_the_steady_load(rig_graph):
 def test_a_start_up_parameter_changed_at_run_time_is_refused_not_ignored(rig_graph):
     graph = rig_graph(aero=True, post={"test.signal": "step", "test.amplitude_m": 0.0, "test.duration_s": 5.0})
     assert graph.run_ticks(20, 30)
-    for node, name, value in ((graph.plant, "quarter_car.suspension_damping_Nspm", 900.0),
+    for node, name, value in ((graph.plant, "quarter_car.sprung_mass_kg", 45.0),
                               (graph.post, "test.amplitude_m", 0.02), (graph.loader, "rate_hz", 500.0)):
         before = node.get_parameter(name).value
         result = node.set_parameters([Parameter(name, value=value)])[0]

@@ -230,7 +230,8 @@ class Station:
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
             signal.signal(sig, self._on_signal)
         self.node = RunSupervisor(run_id=run_id, rate_hz=args.rate_hz, test=test, rig=args.rig,
-                                  n_posts=4 if args.rig == "seven_post" else 1, node_timeout_s=SUPERVISOR_TIMEOUT_S)
+                                  n_posts=4 if args.rig == "seven_post" else 1, node_timeout_s=SUPERVISOR_TIMEOUT_S,
+                                  timing=args.timing)
 
     def _on_signal(self, signum, _frame) -> None:
         self.signal = self.signal or signum

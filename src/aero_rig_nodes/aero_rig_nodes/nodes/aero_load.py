@@ -25,7 +25,10 @@ the CG height (active CG). The air speed may also be set at run time (that speed
 parameter, or the ``air_speed`` topic, std_msgs/Float64 in m/s), which overrides the trace
 from then on: the filter is rescheduled and keeps its wake state (assumption: exact only
 for slow speed changes, which is what a rig's speed trace is). A speed outside
-0 < U <= 150 m/s is refused and reported.
+0 < U <= 150 m/s is refused and reported. ``load_gain`` (the loader gain: the demand's
+variation about trim is scaled by it, ``LoaderModel.variation_gain``) changes at run time too.
+A parameter change applies from the next ChassisState the loader answers, tick k, and a
+``parameter_changed`` event (INFO, stamped t_k, value = the new value) records it.
 """
 from __future__ import annotations
 
@@ -33,8 +36,7 @@ import math
 import sys
 
 import numpy as np
-from aero_rig_msgs.msg import AeroLoad, ChassisState
-from rcl_interfaces.msg import SetParametersResult
+from aero_rig_msgs.msg import AeroLoad, ChassisState, RigEvent
 from std_msgs.msg import Float64
 
 from aero_rig_nodes.nodes.common import (
@@ -61,6 +63,8 @@ LOADER_PARAMS = (
     ParamSpec("accuracy_max_db", 0.1, "max filter magnitude error up to accuracy_f_max_hz", "dB", 1e-6, 20.0),
     ParamSpec("accuracy_max_deg", 1.0, "max filter phase error up to accuracy_f_max_hz", "deg", 1e-6, 90.0),
     ParamSpec("wait_for_nodes", ["quarter_car_plant"], "nodes that must subscribe to aero_load first"),
+    ParamSpec("load_gain", 1.0, "loader gain: scale on the aero load's variation about trim (1: the model, "
+              "0: trim load only); changeable while running", "", 0.0, 2.0),
     ParamSpec("aero_force_limit_n", 5000.0, "interlock: |demanded force| limit", "N", 0.0, 1e7),
     ParamSpec("max_heave_vel_mps", 20.0, "reject body velocities beyond +/- this (m/s, rad/s)", "m/s", 0.0, 1000.0),
     ParamSpec("max_heave_acc_mps2", 1e4, "reject body accelerations beyond +/- this (1000 g; rad/s^2)", "m/s^2",
@@ -86,6 +90,7 @@ class AeroLoader(RigNode):
         prewarp = p["prewarp_hz"] or None
         accuracy = (p["accuracy_max_db"], p["accuracy_max_deg"], p["accuracy_f_max_hz"])
         self.model = self.vehicle.loader(self.loader_id, self.dt_s, p["discretisation"], prewarp, accuracy)
+        self.model.variation_gain = float(p["load_gain"])
         self.air_speed_mps = self.vehicle.config.air_speed_mps
         self.speed_param = SPEED_PARAM[self.vehicle.rig]
         specs = specs_from_params(p)
@@ -104,7 +109,6 @@ class AeroLoader(RigNode):
         self.interlock = Interlock("aero_force", "demanded aero force [N]", p["aero_force_limit_n"])
         self.create_subscription(ChassisState, TOPIC_CHASSIS_STATE, self._on_chassis, TICK_INPUT_QOS, raw=True)
         self.create_subscription(Float64, TOPIC_AIR_SPEED, self._on_air_speed, 10)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
         self.last_seq = -1
         nb = self.n_body
         self.held = (np.zeros(nb), np.zeros(nb), np.zeros(nb), np.zeros(self.trim_ride_height_m.size))
@@ -193,16 +197,23 @@ class AeroLoader(RigNode):
             self.speed_guard.reject(f"{TOPIC_AIR_SPEED} = {msg.data!r}: {err}", "-", self.events, None)
 
     def runtime_parameters(self) -> frozenset[str]:
-        return frozenset({self.speed_param})
+        return frozenset({self.speed_param, "load_gain"})
 
-    def _on_set_parameters(self, params) -> SetParametersResult:
+    def apply_runtime_parameters(self, params) -> str | None:
         for param in params:
             if param.name == self.speed_param:
+                old = self.air_speed_mps
                 try:
                     self.set_air_speed(param.value)
                 except (ValueError, OverflowError) as err:
-                    return SetParametersResult(successful=False, reason=str(err))
-        return SetParametersResult(successful=True)
+                    return str(err)
+            else:
+                old, self.model.variation_gain = self.model.variation_gain, float(param.value)
+            k = self.last_seq + 1
+            self.events.publish(RigEvent.SEVERITY_INFO, "parameter_changed",
+                                f"{param.name} = {float(param.value):g} (was {old:g}) from tick {k}",
+                                stamp=tick_time(k, self.dt_ns), value=float(param.value))
+        return None
 
 
 def help_text() -> str:

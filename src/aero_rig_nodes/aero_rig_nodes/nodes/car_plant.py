@@ -21,12 +21,21 @@ acceleration would be an algebraic loop); the loaders' ``delivered_force_n`` is 
 as a change from the trim load (the static equilibrium already carries it).
 
 Inputs are checked before they fill a tick: a message of another run, corner or loader,
-or with a seq outside the plant's input window, is rejected and reported, never stored.
+or with a seq outside the plant's input window, is rejected and reported, never stored
+(in real time the window slides to the newest tick instead: the plant holds the newest input).
 Waiting longer than ``input_timeout_s`` is an ``input_timeout`` fault naming the topic,
 the tick and the publisher; a silence the plant caused itself is not.
 
 Interlocks: suspension travel and tyre lift-off per corner, and the floor: a ride height
 below ``min_ride_height_m`` is a plank strike (TRIP, posts to HOLD).
+
+Run-time changes (``ros2 param set``): the springs, anti-roll bars and dampers
+(``RUNTIME_CAR_KEYS``; not in truth mode). The core validates the new car; the plant builds
+its model and swaps it in before the next tick it computes: the state (deviations from trim)
+carries over, the interval that ends at tick k is the new car's, and a
+``parameter_changed`` event (INFO, stamped t_(k-1), value = the new value) says so in the
+run's record. Assumption: the trim (ride heights, loads) is the car's as set up, not re-solved
+for the new spring, as on a rig where the perch is re-set after a spring change.
 """
 from __future__ import annotations
 
@@ -48,7 +57,8 @@ from aero_rig_nodes.nodes.lifecycle import run_node
 from aero_rig_nodes.nodes.rig_node import RigNode
 from aero_rig_nodes.nodes.safety import EVENT_QOS_DEPTH, InputGuard, Interlock
 from aero_rig_nodes.nodes.timing import TickBuffer
-from aero_rig_nodes.nodes.vehicle_params import RIG_PARAMS, declare_vehicle
+from aero_rig_nodes.nodes.vehicle_params import RIG_PARAMS, RUNTIME_CAR_KEYS, declare_vehicle
+from aero_rig_nodes.physics.errors import ParameterError
 
 PLANT_PARAMS = (
     ParamSpec("timing", "lockstep", "lockstep (data-driven, deterministic) | realtime (wall clock)"),
@@ -83,6 +93,7 @@ class CarPlant(RigNode):
         if p["timing"] not in ("lockstep", "realtime"):
             raise ValueError(f"parameter timing = {p['timing']!r}: must be 'lockstep' or 'realtime'")
         self.dt_ns = round(1e9 / p["rate_hz"])
+        self.realtime = p["timing"] == "realtime"
         self.aero = bool(p["aero_enabled"])
         self.vehicle = declare_vehicle(self, aero=self.aero, effects=True)
         self.model = self.vehicle.plant(self.dt_ns * 1e-9, nonlinear=p["nonlinear"])
@@ -129,6 +140,7 @@ class CarPlant(RigNode):
         self._progress_wall = time.monotonic()
         self._timeout_reported = False
         self._last_seqs = (np.full(self.n_corners, -1), np.full(self.n_loaders, -1))
+        self._pending_model: tuple | None = None   # (vehicle, model, [(name, new, old)]) for the next tick
         if p["timing"] == "lockstep":
             self.create_timer(0.02, self._start_when_ready)
         self.create_timer(max(0.05, p["input_timeout_s"] / 4), self._watchdog)
@@ -161,6 +173,8 @@ class CarPlant(RigNode):
             self.post_guard.reject(f"post_state of corner {i} (this car has {self.n_corners})", msg.seq,
                                    self.events, lambda: view_time(msg))
             return
+        if self.realtime:
+            self.posts[i].make_room(msg.seq)
         refused = self.posts[i].refusal(msg.seq)
         if refused:
             self.post_guard.reject(f"post_state corner {i}: {refused}", msg.seq, self.events, lambda: view_time(msg))
@@ -179,6 +193,8 @@ class CarPlant(RigNode):
             self.aero_guard.reject(f"aero_load of loader {j} (this car has {self.n_loaders})", msg.seq,
                                    self.events, lambda: view_time(msg))
             return
+        if self.realtime:
+            self.loads[j].make_room(msg.seq)
         refused = self.loads[j].refusal(msg.seq)
         if refused:
             self.aero_guard.reject(f"aero_load loader {j}: {refused}", msg.seq, self.events, lambda: view_time(msg))
@@ -216,9 +232,43 @@ class CarPlant(RigNode):
             self._step()
 
     def _step(self) -> None:
+        if self._pending_model is not None:
+            self._swap_model()
         car = self.model.step(self._road, self._force, self._road_vel)
         self.last_road_m[:] = self._road
         self._publish(car, self._road)
+
+    # -- run-time parameters ----------------------------------------------------------
+    def runtime_parameters(self) -> frozenset[str]:
+        return frozenset() if self.vehicle.effects else frozenset(RUNTIME_CAR_KEYS[self.vehicle.rig])
+
+    def apply_runtime_parameters(self, params) -> str | None:
+        vehicle, changes = (self._pending_model or (self.vehicle, None, []))[0], []
+        if self._pending_model is not None:
+            changes = list(self._pending_model[2])
+        try:
+            for param in params:
+                old = vehicle.value(param.name)
+                vehicle = vehicle.changed(param.name, float(param.value))
+                changes.append((param.name, float(param.value), old))
+            model = vehicle.plant(self.dt_ns * 1e-9, nonlinear=self.settings["nonlinear"])
+        except (ParameterError, ValueError) as err:
+            return str(err)
+        if changes:
+            self._pending_model = (vehicle, model, changes)
+        return None
+
+    def _swap_model(self) -> None:
+        """The accepted change, from tick k-1 on: the interval that ends at tick k = ``self.k``."""
+        vehicle, model, changes = self._pending_model
+        self._pending_model = None
+        model.reset(self.model.state)
+        self.vehicle, self.model = vehicle, model
+        start = max(self.k - 1, 0)
+        for name, new, old in changes:
+            self.events.publish(RigEvent.SEVERITY_INFO, "parameter_changed",
+                                f"{name} = {new:g} (was {old:g}) from tick {start}",
+                                stamp=tick_time(start, self.dt_ns), value=new)
 
     def model_description(self) -> dict:
         return {"rig": self.vehicle.rig, "aero_model": self.vehicle.aero_model,

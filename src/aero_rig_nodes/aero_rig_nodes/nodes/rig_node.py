@@ -49,17 +49,22 @@ class RigNode(Node):
         # Until the node is built (``freeze_parameters``), declarations pass; after it, a
         # parameter the node reads only at start-up is refused, never accepted and ignored.
         self.parameters_frozen = False
-        self.add_on_set_parameters_callback(self._refuse_start_up_parameters)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
 
     def runtime_parameters(self) -> frozenset[str]:
         """Parameters this node applies while it runs (``ros2 param set``); the rest are start-up only."""
         return frozenset()
 
+    def apply_runtime_parameters(self, params) -> str | None:
+        """Take run-time ``params`` (all in ``runtime_parameters``, in range): None when taken, or
+        the reason they are refused (then nothing may have changed). Default: nothing to apply."""
+        return None
+
     def freeze_parameters(self) -> None:
         """The node is built: from now on only ``runtime_parameters`` may change."""
         self.parameters_frozen = True
 
-    def _refuse_start_up_parameters(self, params) -> SetParametersResult:
+    def _on_set_parameters(self, params) -> SetParametersResult:
         if not self.parameters_frozen:
             return SetParametersResult(successful=True)
         live = self.runtime_parameters()
@@ -69,7 +74,8 @@ class RigNode(Node):
                 return SetParametersResult(successful=False, reason=(
                     f"{param.name} is read when the node starts: restart {self.get_name()} with the new value "
                     f"(changeable while running: {changeable})"))
-        return SetParametersResult(successful=True)
+        reason = self.apply_runtime_parameters([p for p in params if p.name in live])
+        return SetParametersResult(successful=reason is None, reason=reason or "")
 
     def model_description(self) -> dict[str, Any]:
         """What this node models, for the run's record (``node_model``); default nothing."""

@@ -193,7 +193,9 @@ class RoadPost(RigNode):
         seq, run_id = CHASSIS.lead(raw)  # flow control needs the tick index alone
         if not self.run.mine(run_id):
             return
-        if seq > self.k:  # tick k+1 needs post tick k: the plant cannot be past the posts sent
+        # Lockstep: tick k+1 needs post tick k, the plant cannot be past the posts sent. In real
+        # time it can (it holds the last post input, counted stale by the plant).
+        if seq > self.k and self.settings["timing"] == "lockstep":
             msg = CHASSIS.decode(raw)
             self.chassis_guard.reject(f"plant_progress seq {seq} ahead of the last post tick sent ({self.k - 1})",
                                       seq, self.events, lambda: view_time(msg))

@@ -41,8 +41,10 @@ class RunSupervisor(Node):
     def __init__(self, *, run_id: int, rate_hz: float, rig: str = "quarter_car", test: str = "",
                  n_posts: int = 1, heartbeat_s: float = 0.25, stall_timeout_s: float = 10.0,
                  trip_grace_s: float = 0.3, node_timeout_s: float = 0.0, name: str = "rig_supervisor",
-                 **node_kwargs) -> None:
+                 timing: str = "lockstep", **node_kwargs) -> None:
         super().__init__(name, **node_kwargs)
+        # In real time the plant ticks on the wall clock until STOP, past the posts' last tick.
+        self.timing = timing
         self.run_id, self.rate_hz, self.rig, self.test = int(run_id), float(rate_hz), rig, test
         self.n_posts, self.stall_timeout_s, self.trip_grace_s = n_posts, stall_timeout_s, trip_grace_s
         self.node_timeout_s = node_timeout_s  # the nodes' supervisor_timeout_s (0: not supervised)
@@ -53,6 +55,7 @@ class RunSupervisor(Node):
         self.last_tick = -1
         self.events: list[RigEvent] = []
         self.trips: list[Incident] = []
+        self.parameter_changes: list[Incident] = []
         self.faults: list[Incident] = []
         self.warnings: dict[str, int] = {}
         self.rejected: dict[str, int] = {}
@@ -128,7 +131,11 @@ class RunSupervisor(Node):
         seq, run_id = CHASSIS.lead(raw)
         if run_id != self.run_id or seq <= self.last_tick:
             return
-        if self.ticks_planned is not None and seq > self.ticks_planned:
+        if self.ticks_planned is not None and seq > self.ticks_planned and self.timing == "realtime":
+            seq = self.ticks_planned     # the plan ran; the ticks after it hold the last post inputs
+            if seq <= self.last_tick:
+                return
+        elif self.ticks_planned is not None and seq > self.ticks_planned:
             # No plant of this run can be past its plan: a stray (a test tool, a wrong node).
             # Taken as progress, it would hide the real plant's ticks behind it until the
             # stall timeout, and the verdict would blame a silent plant.
@@ -158,6 +165,8 @@ class RunSupervisor(Node):
             self.warnings[code] = self.warnings.get(code, 0) + 1
         if code == "node_ready":
             self.ready_nodes.add(source.rsplit("/", 1)[-1])
+        elif code == "parameter_changed":
+            self.parameter_changes.append(self._incident(msg))
         elif code == "node_model":
             self.models[source.rsplit("/", 1)[-1]] = _model_of(msg.text)
         elif code == "test_plan" and math.isfinite(msg.value):
@@ -208,6 +217,7 @@ class RunSupervisor(Node):
                        ticks_planned=self.ticks_planned, ticks_completed=max(0, self.last_tick),
                        hold_ticks=sum(h for h, _ in self.complete_posts.values()),
                        saturated_ticks=sum(self.saturated.values()), trips=list(self.trips),
+                       parameter_changes=list(self.parameter_changes),
                        faults=list(self.faults), warnings=dict(self.warnings), rejected_inputs=dict(self.rejected),
                        foreign_messages=dict(self.foreign), exit_codes=dict(exit_codes or {}), wall_s=wall)
         return decide(s, aborted_by=aborted_by, early_exits=early_exits)

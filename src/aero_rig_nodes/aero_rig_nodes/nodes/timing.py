@@ -58,6 +58,12 @@ class TickBuffer(Generic[T]):
             return f"seq {seq} came twice"
         return None
 
+    def make_room(self, seq: int) -> None:
+        """Real time: slide the window so ``seq`` fits; the ticks it passes were never taken in
+        time (the consumer holds the newest input) and are dropped."""
+        if seq >= self.start + self.capacity:
+            self.discard_before(seq - self.capacity + 1)
+
     def pop(self, seq: int) -> T | None:
         value = self._items.pop(seq, None)
         self.start = max(self.start, seq + 1)

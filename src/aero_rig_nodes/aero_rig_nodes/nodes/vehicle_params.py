@@ -20,7 +20,8 @@ from aero_rig_nodes.physics.vehicle import (AERO_MODELS, CarParams, DiscreteCar,
                                             VehicleConfig)
 from aero_rig_nodes.physics.vehicle.loader import CarAeroLoads
 
-__all__ = ["RIGS", "RIG_PARAMS", "DEFAULT_CAR", "Vehicle", "declare_vehicle", "car_param_specs"]
+__all__ = ["RIGS", "RIG_PARAMS", "DEFAULT_CAR", "RUNTIME_CAR_KEYS", "Vehicle", "declare_vehicle",
+           "car_param_specs"]
 
 RIGS = ("quarter_car", "seven_post")
 DEFAULT_CAR = "f4_single_seater"
@@ -28,6 +29,16 @@ RIG_PARAMS = (
     ParamSpec("rig", "quarter_car", "quarter_car (one corner, quarter_car.* and wing.*) | seven_post (car.*)"),
     ParamSpec("aero_model", "transient", "aero of the run: " + " | ".join(AERO_MODELS)),
 )
+
+_DAMPER = ("bump_low_speed_Nspm", "bump_high_speed_Nspm", "bump_knee_mps",
+           "rebound_low_speed_Nspm", "rebound_high_speed_Nspm", "rebound_knee_mps")
+# What the plant changes while it runs (``ros2 param set``): springs, bars, dampers. Masses,
+# geometry and tyres are start-up only (they move the car's static equilibrium).
+RUNTIME_CAR_KEYS = {
+    "quarter_car": ("quarter_car.suspension_stiffness_Npm", "quarter_car.suspension_damping_Nspm"),
+    "seven_post": tuple(f"car.{axle}_axle.{key}" for axle in ("front", "rear")
+                        for key in ("spring_rate_Npm", "anti_roll_bar_Nmprad", *(f"damper.{d}" for d in _DAMPER))),
+}
 
 
 @dataclass(frozen=True)
@@ -60,6 +71,35 @@ class Vehicle:
     def loader_trim_N(self, dt_s: float) -> np.ndarray:
         """Each loader's trim load [N]: what the static equilibrium already carries."""
         return CarAeroLoads(self.config, dt_s).trim_N
+
+    def value(self, name: str) -> float:
+        """The present value of one of the car's parameters (its node parameter name)."""
+        if self.rig == "quarter_car":
+            section, key = name.split(".", 1)
+            return float(self.params.to_dict()[section][key])
+        return float(next(v for n, v, _ in self.params.flat_items() if n == name))
+
+    def changed(self, name: str, value: float) -> "Vehicle":
+        """This car with one parameter changed (the core validates it: ``ParameterError`` naming
+        key and value). Trim ride heights and loads are the car's, not re-solved: a spring or
+        damper change on the rig keeps the platform where it was (the perch is re-set)."""
+        if self.rig == "quarter_car":
+            data = self.params.to_dict()
+            section, key = name.split(".", 1)
+            data[section][key] = value
+            return _built(self.rig, type(self.params).from_dict(data), self.aero_model, self.effects)
+        flat = {n: v for n, v, _ in self.params.flat_items()}
+        if name not in flat:
+            raise NodeConfigError(f"parameter {name}: not a parameter of the car")
+        flat[name] = value
+        return _built(self.rig, CarParams.from_flat(flat), self.aero_model, self.effects)
+
+
+def _built(rig: str, params, model: str, effects=None) -> Vehicle:
+    if rig == "quarter_car":
+        config = VehicleConfig.from_rig_params(params, wing=model != "none").with_aero(model)
+        return Vehicle(rig, config, params, effects, model)
+    return Vehicle(rig, VehicleConfig.from_car_params(params).with_aero(model), params, aero_model=model)
 
 
 def car_param_specs(default: CarParams | None = None) -> list[ParamSpec]:
@@ -94,8 +134,6 @@ def declare_vehicle(node: Node, *, aero: bool = True, effects: bool = False) -> 
         raise NodeConfigError(f"parameter aero_model = {model!r}: must be one of {', '.join(AERO_MODELS)}")
     if rig == "quarter_car":
         rp = declare_rig_params(node)
-        config = VehicleConfig.from_rig_params(rp, wing=model != "none").with_aero(model)
         found = declare_effects(node) if effects else None
-        return Vehicle(rig, config, rp, found if found else None, model)
-    car = declare_car_params(node)
-    return Vehicle(rig, VehicleConfig.from_car_params(car).with_aero(model), car, aero_model=model)
+        return _built(rig, rp, model, found if found else None)
+    return _built(rig, declare_car_params(node), model)

@@ -68,6 +68,7 @@ class RunSummary:
     saturated_ticks: int = 0          # post ticks at an actuator limit (a warning, not a failure)
     trips: list[Incident] = field(default_factory=list)
     faults: list[Incident] = field(default_factory=list)
+    parameter_changes: list[Incident] = field(default_factory=list)  # run-time ``ros2 param set``s taken
     warnings: dict[str, int] = field(default_factory=dict)         # event code -> count
     rejected_inputs: dict[str, int] = field(default_factory=dict)  # node -> messages rejected
     foreign_messages: dict[str, int] = field(default_factory=dict)  # node -> other runs' messages ignored
@@ -103,7 +104,7 @@ class RunSummary:
     def from_dict(cls, data: Mapping[str, Any]) -> "RunSummary":
         known = {f.name for f in dataclasses.fields(cls)}
         values = {k: v for k, v in data.items() if k in known}
-        for key in ("trips", "faults"):
+        for key in ("trips", "faults", "parameter_changes"):
             values[key] = [Incident(**i) for i in values.get(key, [])]
         if values.get("rate_hz") is None:
             values["rate_hz"] = math.nan

@@ -72,6 +72,8 @@ def _judge(s: RunSummary, aborted_by: str | None, early: dict[str, int | None]) 
         return "fail", ", ".join(f"{node} stopped with exit code {code}" for node, code in bad.items())
     warned = sum(s.warnings.values())
     notes = [f"{warned} warning(s)"] if warned else []
+    if s.parameter_changes:
+        notes.append(f"{len(s.parameter_changes)} parameter change(s) while running")
     if s.saturated_ticks:
         notes.append(f"{s.saturated_ticks:,} post ticks at an actuator limit")
     tail = f" ({', '.join(notes)})" if notes else ""

@@ -33,6 +33,11 @@ filter at the trim speed with ``discretise.require_rate``.
 Force loop: first-order lag of bandwidth f_bw, exact for the demand held over the tick:
 delivered_k = e^(-2 pi f_bw dt) delivered_(k-1) + (1 - e^(-2 pi f_bw dt)) sat(demand_k);
 f_bw = 0 is an ideal actuator. The demand is saturated at +-force_limit_N first.
+
+Loader gain: ``variation_gain`` g scales the demand's variation about the trim load,
+demand = trim + g (model - trim): 1 is the model's aero, 0 the trim load alone (the static
+downforce with no aero feedback), in between an aero-sensitivity test. The trim load is kept
+whatever g, so a gain change does not step the car off its platform.
 """
 
 from __future__ import annotations
@@ -250,6 +255,7 @@ class LoaderModel:
         self.trim_N = float(self.loads.trim_N[loader_id])
         self.force_limit_N = config.loader_force_limit_N
         self.pole = actuator_pole(config.loader_bandwidth_hz, dt_s)
+        self.variation_gain = 1.0
         self.reset()
 
     def reset(self) -> None:
@@ -264,6 +270,8 @@ class LoaderModel:
         q, v, a, rh = (np.asarray(x, float) for x in (chassis_disp, chassis_vel, chassis_acc, ride_height_change_m))
         steady, circ, unsteady, added, inertial, demand = self.loads.step_one(
             j, q, v, a, rh, speed_mps, longitudinal_acc_mps2, lateral_acc_mps2)
+        if self.variation_gain != 1.0:
+            demand = self.trim_N + self.variation_gain * (demand - self.trim_N)
         target = min(max(demand, -self.force_limit_N), self.force_limit_N)
         self.delivered_N = self.pole * self.delivered_N + (1.0 - self.pole) * target
         return LoaderLoad(j, steady, circ, unsteady, added, inertial, demand, self.delivered_N,
