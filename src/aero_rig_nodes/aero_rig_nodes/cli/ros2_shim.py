@@ -13,6 +13,8 @@ like the real verbs:
     ros2 param list|dump <node> | ros2 param get <node> <name> | ros2 param set <node> <name> <value>
     ros2 interface list | ros2 interface show <package>/msg/<Type>
     ros2 bag info <bag folder>                        (with the run's verdict, if the rig stored one)
+    ros2 bag play <bag folder> [-r RATE] [--clock [HZ]] [--topics T ...]   (RATE 0: as fast as possible)
+    ros2 bag record [-o DIR] [--run-id N] [topics ...] (the rig's bag_logger)
 
 DDS stays on loopback: ROS_AUTOMATIC_DISCOVERY_RANGE defaults to LOCALHOST here too.
 """
@@ -175,18 +177,6 @@ def cmd_interface(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_bag_info(args: argparse.Namespace) -> int:
-    from aero_rig_nodes.bagio import BagError
-    from aero_rig_nodes.bagio.info import bag_info, format_bag_info
-
-    try:
-        print(format_bag_info(bag_info(args.bag)))
-    except BagError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 1
-    return 0
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ros2", description=__doc__.split("\n\n")[0])
     verbs = parser.add_subparsers(dest="command", required=True)
@@ -233,10 +223,9 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("type", help="<package>/msg/<Type>")
     show.set_defaults(func=cmd_interface)
 
-    bag = verbs.add_parser("bag", help="rig bags").add_subparsers(dest="verb", required=True)
-    info = bag.add_parser("info")
-    info.add_argument("bag", help="bag folder (metadata.yaml + .mcap)")
-    info.set_defaults(func=cmd_bag_info)
+    from aero_rig_nodes.cli import ros2_bag
+
+    ros2_bag.add_parsers(verbs)
     return parser
 
 
