@@ -12,6 +12,7 @@ EXECUTABLES = {
     "car_plant": "aero_rig_nodes.nodes.car_plant:main",
     "aero_load": "aero_rig_nodes.nodes.aero_load:main",
     "bag_logger": "aero_rig_nodes.nodes.bag_logger:main",
+    "live_bridge": "aero_rig_nodes.nodes.live_bridge:main",
     "physics_report": "aero_rig_nodes.cli.physics_report:main",
     "bringup": "aero_rig_nodes.cli.bringup:main",
     "rig_report": "aero_rig_nodes.cli.rig_report:main",

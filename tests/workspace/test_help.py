@@ -38,7 +38,8 @@ def test_help_exits_zero_with_usage(executable):
 NODES = {"road_post": ("aero_rig_nodes.nodes.road_post", "RoadPost", ({},)),
          "car_plant": ("aero_rig_nodes.nodes.car_plant", "CarPlant", ({"rig": "seven_post"}, {"rig": "quarter_car"})),
          "aero_load": ("aero_rig_nodes.nodes.aero_load", "AeroLoader", ({"rig": "seven_post"}, {"rig": "quarter_car"})),
-         "bag_logger": ("aero_rig_nodes.nodes.bag_logger", "BagLogger", ({},))}
+         "bag_logger": ("aero_rig_nodes.nodes.bag_logger", "BagLogger", ({},)),
+         "live_bridge": ("aero_rig_nodes.nodes.live_bridge", "LiveBridge", ({"port": 0},))}
 
 
 @pytest.mark.ros
