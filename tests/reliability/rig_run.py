@@ -50,8 +50,8 @@ class RigRun:
     def __init__(self, bag: Path, *args: str, post: tuple[str, ...] = ("test.duration_s:=30.0",)) -> None:
         self.bag = bag
         self.env = private_domain_env()
-        argv = ["ros2", "run", "aero_rig_nodes", "bringup", "--bag", str(bag), "--timeout", "120", *args,
-                "--post", *post]
+        argv = ["ros2", "run", "aero_rig_nodes", "bringup", "--verbose", "--bag", str(bag), "--timeout", "120",
+                *args, "--post", *post]
         self.proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                      env=self.env, start_new_session=True)
         self.out: list[str] = []
@@ -67,7 +67,7 @@ class RigRun:
 
     def wait_running(self, timeout_s: float = 90.0) -> None:
         end = time.monotonic() + timeout_s
-        while not any(RUN_LINE in line for line in self.out):
+        while not any(RUN_LINE in line for line in self.out + self.err):   # a phase line, on stderr
             if self.proc.poll() is not None or time.monotonic() > end:
                 raise AssertionError(f"the run never started:\n{self.text()[-3000:]}")
             time.sleep(0.05)

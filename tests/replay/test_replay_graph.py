@@ -102,7 +102,8 @@ def test_the_command_replays_a_rig_bag_as_its_track_record(replayed, tmp_path):
 
     _, out, _ = replayed
     done = subprocess.run(["ros2", "run", "aero_rig_nodes", "track_replay", str(out / "iteration_01" / "bag"),
-                           "--out", str(tmp_path / "again"), "--offline", "--id-seconds", "20", "--iterations", "1",
+                           "--out", str(tmp_path / "again"), "--offline", "--verbose", "--id-seconds", "20",
+                           "--iterations", "1",
                            "--tolerance", "0.5"], capture_output=True, text=True, timeout=240)
     assert done.returncode == 0, done.stderr[-2000:]
     assert "controlled damper_fl_m, damper_fr_m, damper_rl_m, damper_rr_m" in done.stderr

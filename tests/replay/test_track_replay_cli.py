@@ -27,7 +27,7 @@ def test_an_interrupted_replay_resumes_from_its_last_completed_run(tmp_path):
     params = CarParams.named("f4_single_seater")
     lap = TrackLap(duration_s=5.0, kerbs=0)        # a short lap's kerbs would come too thick and fast
     write_track_record(track, simulate_track(VehicleConfig.from_car_params(params), lap, motion_ratios(params)))
-    args = [*CMD, str(track), "--out", str(out), "--offline", "--id-seconds", "20",
+    args = [*CMD, str(track), "--out", str(out), "--offline", "--verbose", "--id-seconds", "20",
             "--iterations", "3", "--tolerance", "0.0001"]
     first = subprocess.Popen(args, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:

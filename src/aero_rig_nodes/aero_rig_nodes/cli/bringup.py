@@ -3,7 +3,7 @@
     ros2 run aero_rig_nodes bringup [--rig quarter_car|seven_post] [--params FILE] [--bag DIR]
         [--no-aero | --aero-model none|steady|quasi_steady|transient]
         [--post name:=value ...] [--plant name:=value ...] [--aero name:=value ...]
-        [--timing lockstep|realtime] [--rate-hz HZ] [--timeout S]
+        [--timing lockstep|realtime] [--rate-hz HZ] [--timeout S] [--live [PORT]] [--quiet | --verbose]
 
 ``--rig quarter_car`` (default): road_post, quarter_car_plant, aero_load, the paper's
 corner. ``--rig seven_post``: four road_post (road_post_fl/_fr/_rl/_rr), car_plant and
@@ -32,6 +32,11 @@ the signal for a run the operator stopped; 2 for bad arguments. Nodes die with t
 supervisor (the kernel signals them when it goes) and stop by themselves when its
 heartbeat stops. This replaces `ros2 launch` here (launch is not installable);
 launch/rig.launch.py does the same on a desktop ROS install.
+
+Feedback (``cli.progress``): on a terminal, a line per phase (each node's command line,
+RUN, the end) and a bar of the plant's ticks, with the nodes' INFO log; ``--quiet`` none of
+it; not on a terminal only warnings, errors and the verdict (``--verbose``: the phase lines
+and the INFO log too, for a log file).
 """
 from __future__ import annotations
 
@@ -45,6 +50,8 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from aero_rig_nodes.cli.progress import Progress, add_progress_arguments
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
@@ -77,9 +84,11 @@ class NodeProcess:
 
     def _relay(self) -> None:
         for line in self.proc.stderr:
-            sys.stderr.write(line)
             if line.startswith("error:"):
                 self.last_error = line.strip()
+            # The nodes' INFO log is progress: shown where bringup's phase lines are.
+            if _progress.lines or not line.startswith(("[INFO]", "[DEBUG]")):
+                sys.stderr.write(line)
         sys.stderr.flush()
 
     @property
@@ -133,6 +142,8 @@ def plan(args: argparse.Namespace, run_id: int, params_file: str) -> list[NodePr
         fixed = [f"{k}:={_value(v)}" for k, v in spec.params.items()]
         head = supervised if spec.role == "logger" else common
         nodes.append(NodeProcess(spec.executable, head + fixed + extra[spec.role], spec.name))
+    if args.live is not None:   # the viewer's bridge: first, to see the run from tick 0 (best effort)
+        nodes.insert(0, NodeProcess("live_bridge", supervised + [f"port:={args.live}"]))
     return nodes
 
 
@@ -244,8 +255,11 @@ class Station:
         self.rclpy.try_shutdown()
 
 
+_progress = Progress("bringup")   # main() sets it from --quiet / --verbose
+
+
 def _say(text: str) -> None:
-    print(f"[bringup] {text}", flush=True)
+    _progress.phase(text)
 
 
 def start_nodes(nodes: list[NodeProcess], params_file: str) -> None:
@@ -317,9 +331,17 @@ def watch(station: Station, nodes: list[NodeProcess], args: argparse.Namespace) 
     """Spin until the run should end; why."""
     started = time.monotonic()
     sup = station.node
+    with _progress.bar("all nodes up: RUN", unit="tick") as bar:
+        return _watch(station, nodes, args, sup, started, bar)
+
+
+def _watch(station, nodes, args, sup, started: float, bar) -> str:
     while True:
         station.spin(0.05)
         sup.check_own_stall()  # before anything else: a stall of ours explains what follows
+        if sup.ticks_planned:
+            bar.set_total(sup.ticks_planned)
+        bar.to(max(0, min(sup.last_tick, sup.ticks_planned or sup.last_tick)))
         if station.signal:
             return "signal"
         outcome = sup.outcome()
@@ -427,7 +449,6 @@ def run(args: argparse.Namespace, params_file: str) -> int:
         why = wait_armed(station, nodes, args)
         if why is None:
             station.node.start()
-            _say("all nodes up: RUN")
             why = watch(station, nodes, args)
         summary = finish(station, nodes, args)
     finally:
@@ -470,11 +491,16 @@ def build_parser() -> argparse.ArgumentParser:
         parser.add_argument(f"--{name}", nargs="*", default=[], metavar="NAME:=VALUE",
                             help=f"parameter overrides for the {name} node")
     parser.add_argument("--timeout", type=_positive_float, default=300.0, help="wall-clock limit, s")
+    parser.add_argument("--live", type=int, nargs="?", const=8765, metavar="PORT",
+                        help="with the live bridge: Foxglove at ws://127.0.0.1:PORT (default 8765)")
+    add_progress_arguments(parser)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
+    global _progress
     args = build_parser().parse_args(argv)
+    _progress = Progress.from_args("bringup", args)
     try:
         params_file = preflight(args)
     except UsageError as err:

@@ -36,6 +36,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from aero_rig_nodes.cli.progress import Progress, add_progress_arguments
+
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 # (imported after the environment is set: it brings rclpy in)
@@ -90,7 +92,7 @@ def record_run(run: Run, bag: Path, args: argparse.Namespace) -> None:
     argv = ["ros2", "run", "aero_rig_nodes", "bringup", "--bag", str(bag), "--rate-hz", f"{args.rate_hz:g}",
             "--timeout", f"{args.timeout_s:g}", *run.argv]
     t0 = time.monotonic()
-    print(f"[demo] {run.title} -> {bag}", flush=True)
+    Progress.from_args("demo", args).phase(f"{run.title} -> {bag} (bringup, nine processes or three)")
     done = subprocess.run(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     if done.returncode != 0:
         print(done.stdout[-4000:], file=sys.stderr)
@@ -110,9 +112,10 @@ def _last_error(output: str) -> str:
     return (lines or ["no output"])[-1].strip()
 
 
-def seven_post_report(bags: dict[str, Path], out: Path) -> dict:
+def seven_post_report(bags: dict[str, Path], out: Path, progress) -> dict:
     """rig_report as from the shell (the car and aero model from each bag), its headline kept for the end."""
     from aero_rig_nodes.cli.rig_report import main as rig_report
+    progress("the report (rig_report)")
     argv = [*map(str, bags.values()), "--labels", *bags, "--out", str(out), "--quiet"]
     with contextlib.redirect_stdout(io.StringIO()):
         code = rig_report(argv)
@@ -121,13 +124,13 @@ def seven_post_report(bags: dict[str, Path], out: Path) -> dict:
     return json.loads((out / "summary.json").read_text())
 
 
-def quarter_car_report(bags: dict[str, Path], out: Path) -> dict:
+def quarter_car_report(bags: dict[str, Path], out: Path, progress) -> dict:
     from aero_rig_nodes.analysis.report import write_report
     from aero_rig_nodes.cli.rig_report import load_input
     from aero_rig_nodes.physics.params import RigParams
     rig = RigParams.paper()
     records = [load_input(path, rig) for path in bags.values()]
-    return write_report(records, out, list(bags), rig, progress=lambda msg: print(f"[demo] {msg}", flush=True))
+    return write_report(records, out, list(bags), rig, progress=progress)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -139,6 +142,7 @@ def _parser() -> argparse.ArgumentParser:
                         help="each sweep's length, s (default 15 on the 7-post rig, 30 on the quarter car)")
     parser.add_argument("--rate-hz", type=float, default=1000.0)
     parser.add_argument("--timeout-s", type=float, default=600.0, help="wall-clock limit of each run, s")
+    add_progress_arguments(parser)
     return parser
 
 
@@ -158,7 +162,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         for run in runs:
             record_run(run, bags[run.name], args)
-        summary = (seven_post_report if seven else quarter_car_report)(bags, args.out / "report")
+        summary = (seven_post_report if seven else quarter_car_report)(bags, args.out / "report",
+                                                                        Progress.from_args("demo", args))
     except DemoFailed as err:
         print(f"[demo] error: {err}", file=sys.stderr)
         return 1

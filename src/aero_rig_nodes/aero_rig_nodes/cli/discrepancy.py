@@ -17,15 +17,17 @@ are compared from the contract's zero (static sag and mean forces are evidence);
 whose zero is not known gets a fitted offset with ``--zero-unknown``.
 ``--nominal`` is a rig params file (plain or ROS 2; an ``effects`` section is the
 nominal's own effects); default: the paper's parameters. The summary goes to stdout,
-progress to stderr. Any error: one line on stderr, exit code 2.
+progress to stderr on a terminal (``cli.progress``: ``--quiet`` none, ``--verbose`` in a
+log too). Any error: one line on stderr, exit code 2.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
+
+from aero_rig_nodes.cli.progress import Progress, add_progress_arguments
 
 import numpy as np
 
@@ -58,7 +60,7 @@ def _parser() -> argparse.ArgumentParser:
                         "unsprung_m): a constant offset is fitted for those alone")
     p.add_argument("--allow-failed-run", dest="allow_failed", action="store_true",
                    help="analyse a rig bag whose run did not pass (the report then says so at the top)")
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    add_progress_arguments(p)
     return p
 
 
@@ -103,11 +105,7 @@ def _run(args: argparse.Namespace) -> int:
         raise ValueError("give an input (CSV, bag folder, FRF CSV or paper-cfd) or --write-example")
 
     rig, base = (load_model(args.nominal) if args.nominal else (RigParams.paper(), None))
-    t0 = time.monotonic()
-
-    def progress(msg: str) -> None:
-        if not args.quiet:
-            print(f"[discrepancy {time.monotonic() - t0:6.1f} s] {msg}", file=sys.stderr, flush=True)
+    progress = Progress.from_args("discrepancy", args)
 
     if args.frequency:
         import json

@@ -40,7 +40,6 @@ import sys
 import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
-
 import tempfile
 
 import yaml
@@ -50,6 +49,7 @@ from aero_rig_nodes.analysis.car import (CAR_NEEDED_TOPICS, CarRecord, CarRecord
                                          corners_in_bag, write_car_report)
 from aero_rig_nodes.analysis.from_bag import NEEDED_TOPICS
 from aero_rig_nodes.bagio import BagError, BagMetadataError, BagReader, BagTruncatedError, read_run_summary
+from aero_rig_nodes.cli.progress import Progress, add_progress_arguments
 from aero_rig_nodes.physics import ParameterError, RigParams
 from aero_rig_nodes.physics.vehicle import AERO_MODELS, CarParams, VehicleConfig
 from aero_rig_nodes.run import RunRefused, require_passed
@@ -68,11 +68,18 @@ class InputError(Exception):
     """An input that cannot be used; the message names the file. Exit code 2."""
 
 
-def _say(quiet: bool) -> Callable[[str], None]:
-    def say(msg: str) -> None:
-        if not quiet:
+class _Say:
+    """Notes on what the report assumed (the car it used, a recovered bag): on stderr unless
+    ``--quiet``, wherever it goes. ``progress`` (reading, analysing, plotting) follows
+    ``cli.progress``: on a terminal only, or with ``--verbose``."""
+
+    def __init__(self, args) -> None:
+        self.quiet = args.quiet
+        self.progress = Progress.from_args(PROG, args)
+
+    def __call__(self, msg: str) -> None:
+        if not self.quiet:
             print(f"{PROG}: {msg}", file=sys.stderr, flush=True)
-    return say
 
 
 def _stream(path: Path, make_builder, needed: Sequence[str], *, recover: bool, say: Callable[[str], None],
@@ -93,7 +100,7 @@ def _stream(path: Path, make_builder, needed: Sequence[str], *, recover: bool, s
             done += len(batch)
             if total >= PROGRESS_MIN_MESSAGES and done / total >= shown + PROGRESS_STEP:
                 shown = done / total
-                say(f"reading {path}: {100 * shown:.0f} % ({done} / {total} messages)")
+                getattr(say, "progress", say)(f"reading {path}: {100 * shown:.0f} % ({done} / {total} messages)")
         if bag.recovered_messages is not None:
             say(f"{path}: interrupted recording, read the {bag.recovered_messages} messages of its complete chunks")
     return builder
@@ -315,7 +322,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(ALLOW_FLAG, dest="allow_failed", action="store_true",
                    help="analyse a bag whose run did not pass (tripped, faulted, lost messages, no summary); "
                         "every report then says so at the top")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    add_progress_arguments(p)
     return p
 
 
@@ -339,7 +346,7 @@ def _quarter_report(args, inputs: list[Path], labels: list[str], say) -> dict:
                                                          say=say, allow_failed=args.allow_failed)), args.window)
                for path in inputs]
     return write_report(records, args.out, labels, rig, threshold_fraction=args.threshold,
-                        min_coherence=args.min_coherence, progress=say)
+                        min_coherence=args.min_coherence, progress=say.progress)
 
 
 def _car_report(args, inputs: list[Path], labels: list[str], say) -> dict:
@@ -351,7 +358,7 @@ def _car_report(args, inputs: list[Path], labels: list[str], say) -> dict:
     options = CarReportOptions(threshold_fraction=args.threshold, min_coherence=args.min_coherence,
                                resolution_hz=args.resolution, plank_height_m=args.plank_height,
                                min_ride_height_m=tuple(args.min_ride_height) if args.min_ride_height else None)
-    return write_car_report(records, args.out, labels, params, options=options, progress=say)
+    return write_car_report(records, args.out, labels, params, options=options, progress=say.progress)
 
 
 def _rig_of(inputs: list[Path], args) -> str:
@@ -376,7 +383,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.labels and len(args.labels) != len(args.inputs):
         print(f"{PROG}: error: {len(args.labels)} label(s) for {len(args.inputs)} run(s)", file=sys.stderr)
         return 2
-    say = _say(args.quiet)
+    say = _Say(args)
     inputs = [Path(p) for p in args.inputs]
     labels = args.labels or [p.stem if p.suffix.lower() == ".csv" else p.name for p in inputs]
     try:

@@ -1,7 +1,7 @@
 """study: sweep or optimise a car's setup on a rig test, with and without transient aero, on Dask.
 
     ros2 run aero_rig_nodes study run STUDY.yaml --out DIR [--scheduler tcp://HOST:8786]
-        [--workers N] [--serial] [--quiet]
+        [--workers N] [--serial] [--quiet | --verbose]
     ros2 run aero_rig_nodes study report DIR
     ros2 run aero_rig_nodes study verify DIR [--cases 1] [--tolerance 0.01]
 
@@ -32,6 +32,8 @@ import signal
 import sys
 from pathlib import Path
 
+from aero_rig_nodes.cli.progress import Progress, add_progress_arguments
+
 __all__ = ["main"]
 
 
@@ -46,7 +48,7 @@ def _parser() -> argparse.ArgumentParser:
     where.add_argument("--scheduler", help="an existing Dask scheduler, e.g. tcp://127.0.0.1:8786")
     where.add_argument("--serial", action="store_true", help="run the cases in this process (no Dask)")
     run.add_argument("--workers", type=int, help="LocalCluster worker processes (default: the cores)")
-    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_progress_arguments(run)
     rep = sub.add_parser("report", help="write report.md/.json and plots of a study folder")
     rep.add_argument("dir", help="the study's results folder")
     rep.add_argument("--quiet", action="store_true", help="no summary lines")
@@ -57,17 +59,14 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _progress(quiet: bool):
-    if quiet or not sys.stderr.isatty():
-        return None, lambda: None
-    from tqdm import tqdm
-    bar = tqdm(unit="case", file=sys.stderr, dynamic_ncols=True)
+def _progress(args: argparse.Namespace, spec):
+    """(update(done, total), close) of the cases' bar (``cli.progress``: a terminal only)."""
+    bar = Progress.from_args("study", args).bar(f"study {spec.name}: cases", unit="case")
 
     def update(done: int, total: int) -> None:
-        if total >= 0 and bar.total != total:
-            bar.total = total
-        bar.n = done
-        bar.refresh()
+        if total >= 0:
+            bar.set_total(total)
+        bar.to(done)
     return update, bar.close
 
 
@@ -78,7 +77,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers {args.workers}: must be >= 1")
     client = None if args.serial else study_client(args.scheduler, args.workers)
-    update, close = _progress(args.quiet)
+    update, close = _progress(args, spec)
     try:
         table = run_study(spec, args.out, client, update)
     finally:

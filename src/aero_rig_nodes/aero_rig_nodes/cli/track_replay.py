@@ -2,7 +2,7 @@
 
     ros2 run aero_rig_nodes track_replay TRACK.csv --out DIR [--iterations 6] [--gain 0.8]
         [--control damper|hub_acc|body_acc ...] [--params CAR.yaml] [--linear-plant]
-        [--processes | --offline] [--update-frf] [--regularisation tikhonov|svd] [--quiet]
+        [--processes | --offline] [--update-frf] [--regularisation tikhonov|svd] [--quiet | --verbose]
     ros2 run aero_rig_nodes track_replay --make-track TRACK.csv [--seconds 60] [--seed 0]
 
 TRACK.csv follows the track-record contract (``analysis.replay.track``: time, per-corner
@@ -40,6 +40,8 @@ import signal
 import sys
 from pathlib import Path
 
+from aero_rig_nodes.cli.progress import Progress, add_progress_arguments
+
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 __all__ = ["main"]
@@ -72,7 +74,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--id-rms-mps", type=float, default=0.08, help="identification drive velocity RMS per post")
     p.add_argument("--id-seconds", type=float, default=60.0, help="identification drive at least this long "
                    "(default 60: the FRF's averages)")
-    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    add_progress_arguments(p)
     p.add_argument("--make-track", metavar="CSV", help="write a generated track record and exit")
     p.add_argument("--seconds", type=float, default=60.0, help="--make-track: record length (default 60)")
     p.add_argument("--seed", type=int, default=0, help="--make-track: road seed; replay: identification seed")
@@ -159,16 +161,12 @@ def _interrupt(signum, _frame) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    quiet = args.quiet
+    say = Progress.from_args("track_replay", args)
     # Our own handlers: a shell that starts this in the background leaves SIGINT ignored,
     # and Python then raises no KeyboardInterrupt; Ctrl-C and a stop by SIGTERM must still
     # end the replay cleanly, resumable, whoever started it.
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, _interrupt)
-
-    def say(message: str) -> None:
-        if not quiet:
-            print(f"[track_replay] {message}", file=sys.stderr, flush=True)
 
     from aero_rig_nodes.analysis.errors import AnalysisError
     from aero_rig_nodes.physics.errors import PhysicsError
