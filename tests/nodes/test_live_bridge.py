@@ -119,3 +119,55 @@ def test_layout_names_only_fields_of_the_rig_messages():
         fields = dict(store.fielddefs[f"aero_rig_msgs/msg/{topics[topic]}"][1])
         assert rest.split(".")[0] in fields, path
     json.loads(text)
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_bringup_live_serves_the_run_to_a_viewer():
+    """`bringup --live PORT`: the bridge is one of the run's processes; a viewer sees its ticks."""
+    import subprocess
+    import time
+
+    from support.procs import ProcessGroup
+    from support.rig import private_domain_env
+
+    port = _free_port()
+    group = ProcessGroup()
+    try:
+        rig = group.start(["ros2", "run", "aero_rig_nodes", "bringup", "--live", str(port), "--timing", "realtime",
+                           "--test", "heave sine amplitude_m=0.002 frequency_hz=2 taper_s=0 duration_s=20"],
+                          env=private_domain_env())
+        end = time.monotonic() + 90
+        viewer = None
+        while viewer is None or not viewer.subscribed.wait(0.5):
+            assert rig.poll() is None and time.monotonic() < end, "the run ended before a viewer could connect"
+            if viewer is None or viewer.error is not None:
+                viewer = Viewer(port, "/chassis_state")
+                viewer.start()
+        assert _wait(lambda: len(viewer.payloads) >= 200, 60), (len(viewer.payloads), viewer.error)
+        viewer.stop.set()
+        out, err = rig.communicate(timeout=120)
+    finally:
+        group.close()
+    assert rig.returncode == 0, out + err
+    from aero_rig_msgs.msg import ChassisState
+
+    seqs = [deserialize_message(raw, ChassisState).seq for raw in viewer.payloads]
+    assert seqs == sorted(seqs) and seqs[-1] > seqs[0]
+
+
+def _wait(condition, timeout_s: float) -> bool:
+    import time
+
+    end = time.monotonic() + timeout_s
+    while not condition():
+        if time.monotonic() > end:
+            return False
+        time.sleep(0.05)
+    return True

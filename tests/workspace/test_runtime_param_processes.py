@@ -41,7 +41,7 @@ def test_param_set_during_a_realtime_run_is_taken_and_recorded(tmp_path):
     finally:
         group.close()
     assert rig.returncode == 0, out + err
-    assert "(2 parameter change(s) while running)" in err + out
+    assert "2 parameter change(s) while running" in err + out
     events = read_arrays(bag, ["/rig_events"])["/rig_events"]
     changed = {s: (v, t) for c, s, v, t in zip(events["code"].tolist(), events["source"].tolist(),
                                                events["value"].tolist(), events["text"].tolist())
