@@ -153,6 +153,7 @@ def test_invalid_run_time_values_are_refused_with_the_reason_and_change_nothing(
     plant = graph.plant
     cases = ((plant, "car.front_axle.spring_rate_Npm", -5.0, "out of range"),
              (plant, "car.rear_axle.damper.bump_knee_mps", 0.0, "bump_knee_mps"),
+             (plant, "car.front_axle.damper.bump_high_speed_Nspm", 900.0, "no effect on the linear car"),
              (graph.loaders[0], "load_gain", 3.0, "out of range"),
              (graph.loaders[2], "car.aero.air_speed_mps", "fast", "type"))
     for node, name, value, why in cases:

@@ -62,6 +62,7 @@ class _Player:
             if conn.topic not in self.pubs:
                 self.pubs[conn.topic] = self.node.create_publisher(_import_type(conn.msgtype), conn.topic, qos)
         self.clock = self.node.create_publisher(Clock, "/clock", 10) if args.clock else None
+        self._clock_msg = Clock()
 
     def wait_for_subscribers(self, timeout_s: float) -> list[str]:
         """Topics still without a reader after ``timeout_s``."""
@@ -74,10 +75,9 @@ class _Player:
             time.sleep(0.05)
 
     def publish_clock(self, t_ns: int) -> None:
-        from builtin_interfaces.msg import Time
-        from rosgraph_msgs.msg import Clock
-
-        self.clock.publish(Clock(clock=Time(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)))
+        msg = self._clock_msg
+        msg.clock.sec, msg.clock.nanosec = divmod(t_ns, 1_000_000_000)
+        self.clock.publish(msg)
 
     def finish(self, timeout_s: float) -> None:
         from rclpy.duration import Duration

@@ -30,7 +30,8 @@ Interlocks: suspension travel and tyre lift-off per corner, and the floor: a rid
 below ``min_ride_height_m`` is a plank strike (TRIP, posts to HOLD).
 
 Run-time changes (``ros2 param set``): the springs, anti-roll bars and dampers
-(``RUNTIME_CAR_KEYS``; not in truth mode). The core validates the new car; the plant builds
+(``RUNTIME_CAR_KEYS``; not in truth mode; the damper's high-speed slopes and knees only with
+``nonlinear:=true``, the linear car refuses them with the reason). The core validates the new car; the plant builds
 its model and swaps it in before the next tick it computes: the state (deviations from trim)
 carries over, the interval that ends at tick k is the new car's, and a
 ``parameter_changed`` event (INFO, stamped t_(k-1), value = the new value) says so in the
@@ -82,6 +83,8 @@ PLANT_PARAMS = (
               -1.0, 1.0),
 )
 PARAMS = RIG_PARAMS + PLANT_PARAMS
+# Damper keys only the nonlinear car reads (the linear one uses the low-speed slopes).
+NONLINEAR_ONLY = ("high_speed_Nspm", "knee_mps")
 
 
 class CarPlant(RigNode):
@@ -243,11 +246,14 @@ class CarPlant(RigNode):
         return frozenset() if self.vehicle.effects else frozenset(RUNTIME_CAR_KEYS[self.vehicle.rig])
 
     def apply_runtime_parameters(self, params) -> str | None:
-        vehicle, changes = (self._pending_model or (self.vehicle, None, []))[0], []
-        if self._pending_model is not None:
-            changes = list(self._pending_model[2])
+        vehicle, _, taken = self._pending_model or (self.vehicle, None, [])
+        changes = list(taken)
         try:
             for param in params:
+                if not self.settings["nonlinear"] and param.name.endswith(NONLINEAR_ONLY):
+                    # The linear car's damper is the low-speed slopes' mean: taking this would be ignoring it.
+                    return (f"{param.name} has no effect on the linear car (nonlinear:=false), whose dampers are "
+                            "their low-speed slopes: change those, or run nonlinear:=true")
                 old = vehicle.value(param.name)
                 vehicle = vehicle.changed(param.name, float(param.value))
                 changes.append((param.name, float(param.value), old))
