@@ -46,3 +46,28 @@ def test_importing_the_package_loads_no_forbidden_module(package: str) -> None:
     env = dict(os.environ, PYTHONPATH=str(PKG.parent))
     done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stdout + done.stderr
+
+
+# What a rig node's process must not load while it starts (imports and builds its model):
+# python-control pulls in matplotlib and scipy.signal (~2 s of CPU in each of a 7-post rig's ten
+# processes); the posts need no aero map (scipy.interpolate), no node reads bags (the recorder writes).
+# (The full car's aero map is a scipy.interpolate spline, which loads scipy.optimize with it.)
+NODE_HEAVY = ("control", "matplotlib", "scipy.signal", "scipy.stats", "rosbags.highlevel", "pandas")
+NO_MAP = ("scipy.interpolate", "scipy.optimize")
+NODES = {"road_post": ("RoadPost", NODE_HEAVY + NO_MAP), "car_plant": ("CarPlant", NODE_HEAVY),
+         "aero_load": ("AeroLoader", NODE_HEAVY), "bag_logger": ("BagLogger", NODE_HEAVY + NO_MAP)}
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize("rig", ["quarter_car", "seven_post"])
+@pytest.mark.parametrize("node", sorted(NODES))
+def test_a_rig_node_starts_without_the_analysis_libraries(node: str, rig: str, tmp_path) -> None:
+    cls, heavy = NODES[node]
+    params = {"rig": rig} if node != "bag_logger" else {"output_dir": str(tmp_path / "bag")}
+    code = (f"import sys, rclpy; from rclpy.parameter import Parameter; from aero_rig_nodes.nodes import {node} as n; "
+            "from aero_rig_nodes.nodes.registry import rig_parameter_names; rig_parameter_names(); rclpy.init(); "
+            f"node = n.{cls}(parameter_overrides=[Parameter(k, value=v) for k, v in {params!r}.items()]); "
+            f"bad = sorted(m for m in sys.modules if any(m == h or m.startswith(h + '.') for h in {heavy!r})); "
+            "node.destroy_node(); rclpy.shutdown(); print(bad); sys.exit(1 if bad else 0)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stdout + done.stderr

@@ -54,6 +54,7 @@ def test_written_values_survive_unchanged(random_bag):
     assert corner["log_time_ns"].tolist() == [t for t, _ in want]
 
 
+@pytest.mark.ros
 def test_rclpy_serialized_messages_decode_identically(tmp_path):
     from aero_rig_msgs.msg import AeroLoad, CornerState, PostState
     from rclpy.serialization import serialize_message

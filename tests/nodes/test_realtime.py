@@ -13,7 +13,7 @@ from aero_rig_nodes.nodes.timing import LoopStats, spin_realtime
 from support.procs import wait_for_node
 from support.rig import IDEAL_POST
 
-pytestmark = [pytest.mark.ros, pytest.mark.timeout(90)]
+pytestmark = [pytest.mark.realtime, pytest.mark.ros, pytest.mark.timeout(90)]
 
 
 def test_realtime_graph_ticks_on_the_wall_clock_and_counts_what_it_missed(rig_graph):

@@ -14,11 +14,11 @@ from aero_rig_nodes.physics import (
     heave_acceleration_frf, heave_position_frf, jones_polynomials, paper_bode, reduced_frequency,
     steady_downforce_N, theodorsen, theodorsen_exact, theodorsen_jones, theodorsen_tf,
 )
-from aero_rig_nodes.physics.paper import load_cfd_points
 
 WING = RigParams.paper().wing
 RHO, C, U, B = 1.204, 0.241, 50.0, 1.0
-SHARED_CSV = Path(__file__).resolve().parents[3] / "shared" / "paper" / "cfd_heave_tables.csv"
+# The paper folder's transcription of Tables 2-5, as the repository carries it (docs/paper/).
+SHARED_CSV = Path(__file__).resolve().parents[2] / "docs" / "paper" / "cfd_heave_tables.csv"
 
 
 def jones_eq18(k: np.ndarray, a1: float, a2: float) -> np.ndarray:
@@ -47,15 +47,11 @@ def lift_up_bode_eq24(freq_hz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def table5() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(freq Hz, dB, deg) of Table 5's 25 CFD points, from the shared transcription (the package's
-    embedded copy when the shared folder is absent; test_paper checks the two are equal)."""
-    if SHARED_CSV.is_file():
-        rows = list(csv.DictReader(SHARED_CSV.read_text(encoding="utf-8").splitlines()))
-        columns = ("freq_hz", "mag_db_table5", "phase_deg_table5")
-        return tuple(np.array([float(r[key]) for r in rows]) for key in columns)
-    points = load_cfd_points()
-    return (np.array([p.freq_hz for p in points]), np.array([p.mag_db_table5 for p in points]),
-            np.array([p.phase_deg_table5 for p in points]))
+    """(freq Hz, dB, deg) of Table 5's 25 CFD points, from the transcription (test_paper holds the
+    package's embedded copy equal to it)."""
+    rows = list(csv.DictReader(SHARED_CSV.read_text(encoding="utf-8").splitlines()))
+    columns = ("freq_hz", "mag_db_table5", "phase_deg_table5")
+    return tuple(np.array([float(r[key]) for r in rows]) for key in columns)
 
 
 def test_added_mass_and_circulatory_damping_closed_form() -> None:

@@ -177,3 +177,16 @@ def test_bad_filter_arguments() -> None:
         DiscreteAeroFilter.from_params(WING, 1e-3, "tustin", 600.0)
     with pytest.raises(ParameterError, match="jones_piecewise"):
         DiscreteAeroFilter.from_params(WING, 1e-3, model="jones_piecewise")
+
+
+@pytest.mark.parametrize("method, prewarp", [("tustin", None), ("tustin", 20.0), ("zoh", None)])
+@pytest.mark.parametrize("model", ["jones_low_k", "jones_high_k", "quasi_steady"])
+def test_the_closed_form_per_wake_lag_is_python_controls_sampled_filter(method, prewarp, model):
+    """The loaders' numpy discretisation (no python-control at run time) against python-control's
+    ``sample`` of the continuous c_a C(s), at 1 kHz, to rounding, over 0.01 Hz - Nyquist."""
+    from aero_rig_nodes.physics.discretise import circulatory_frf_discrete
+
+    f = np.geomspace(0.01, 499.0, 300)
+    ours = circulatory_frf_discrete(WING, 1e-3, method, f, prewarp, model)
+    reference = DiscreteAeroFilter.from_params(WING, 1e-3, method, prewarp, model).frequency_response(f)
+    np.testing.assert_allclose(ours, reference, rtol=1e-10, atol=0)

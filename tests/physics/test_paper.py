@@ -12,7 +12,8 @@ from aero_rig_nodes.physics.paper import band_summary, bode_points, load_cfd_poi
 
 WING = RigParams.paper().wing
 POINTS = load_cfd_points()
-SHARED_CSV = Path(__file__).resolve().parents[3] / "shared" / "paper" / "cfd_heave_tables.csv"
+# The paper folder's transcription of Tables 2-5, as the repository carries it (docs/paper/).
+SHARED_CSV = Path(__file__).resolve().parents[2] / "docs" / "paper" / "cfd_heave_tables.csv"
 
 
 def tables2to4_db(p) -> float:
@@ -31,7 +32,6 @@ def at(alpha_deg: float, column) -> np.ndarray:
     return np.array([column(p) for p in POINTS if p.alpha_deg == alpha_deg])
 
 
-@pytest.mark.skipif(not SHARED_CSV.is_file(), reason="shared paper folder not present")
 def test_embedded_tables_equal_the_shared_transcription() -> None:
     assert load_cfd_points(SHARED_CSV) == POINTS
 

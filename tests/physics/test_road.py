@@ -168,11 +168,20 @@ def test_two_track_coherence_limits():
         TwoTrackRoad("C", 30.0, 0.0)
 
 
+@pytest.mark.parametrize("method", ["linear", "logarithmic"])
+@pytest.mark.parametrize("f0, f1", [(0.5, 30.0), (20.0, 1.0), (5.0, 5.0)])
+def test_sweep_is_scipys_chirp(method, f0, f1):
+    """The sweep's phase is written out (the posts never load scipy.signal); scipy's chirp is its check."""
+    t = np.arange(0, 12.5, 1e-3)
+    plain = np.where(t <= 12.0, np.asarray(chirp(t, f0, 12.0, f1, method=method, phi=-90.0)), 0.0)
+    assert np.max(np.abs(sweep_profile(t, 1.0, f0, f1, 12.0, method=method) - plain)) < 1e-11
+
+
 def test_sweep_without_taper_is_the_plain_chirp():
     t = np.arange(0, 3.0, 1e-3)
     plain = np.where(t <= 2.0, 0.002 * chirp(t, 0.5, 2.0, 30.0, method="logarithmic", phi=-90.0), 0.0)
-    assert np.array_equal(sweep_profile(t, 0.002, 0.5, 30.0, 2.0), plain)
-    assert np.array_equal(sweep_profile(t, 0.002, 0.5, 30.0, 2.0, taper_s=0.0), plain)
+    assert np.allclose(sweep_profile(t, 0.002, 0.5, 30.0, 2.0), plain, rtol=0, atol=1e-15)
+    assert np.array_equal(sweep_profile(t, 0.002, 0.5, 30.0, 2.0, taper_s=0.0), sweep_profile(t, 0.002, 0.5, 30.0, 2.0))
 
 
 def test_tapered_sweep_starts_and_ends_at_rest():

@@ -18,7 +18,7 @@ from aero_rig_nodes.analysis.replay import motion_ratios, write_track_record
 from aero_rig_nodes.physics.vehicle import CarParams, VehicleConfig
 from aero_rig_nodes.physics.vehicle.track import TrackLap, simulate_track
 
-pytestmark = pytest.mark.timeout(300)
+pytestmark = [pytest.mark.ros, pytest.mark.timeout(300)]
 CMD = ["ros2", "run", "aero_rig_nodes", "track_replay"]
 
 

@@ -1,21 +1,19 @@
 """Shared settings for rig-graph tests, and bring-up in a ROS domain of its own."""
 from __future__ import annotations
 
-import itertools
 import os
 import subprocess
 
 from aero_rig_nodes.nodes.road_post import IDEAL_POST  # noqa: F401  (the ideal-post preset)
 
-# Domains 100-199 for rigs started as processes: apart from the suite's own (10-99), and a new
-# one per run, so a run never meets the nodes of an earlier test (a killed process's nodes stay
-# on the DDS graph until their lease ends) or of the in-process tests.
-_domains = itertools.count()
+from support.domains import process_domain
 
 
 def private_domain_env(**extra: str) -> dict[str, str]:
-    domain = 100 + (os.getpid() + next(_domains)) % 100
-    return dict(os.environ, ROS_DOMAIN_ID=str(domain), **extra)
+    """The environment for a rig started as processes: a new domain (``support.domains``), so a
+    run never meets the nodes of an earlier test (a killed process's nodes stay on the DDS graph
+    until their lease ends), of the in-process tests or of the other worker."""
+    return dict(os.environ, ROS_DOMAIN_ID=str(process_domain()), **extra)
 
 
 def run_bringup(*args: str, timeout_s: float = 260.0, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:

@@ -21,6 +21,7 @@ from pathlib import Path
 import pytest
 
 from support.procs import wait_for
+from support.rig import private_domain_env
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(90)]
 HERE = Path(__file__).resolve().parent
@@ -56,8 +57,21 @@ def start_node(procs, env):
     return proc
 
 
-def test_the_environment_sets_the_loopback_profile():
-    assert os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE") == str(PROFILE) and PROFILE.is_file()
+def test_a_node_started_from_the_workspace_setup_alone_listens_on_loopback_only(procs):
+    """What a user's shell gets, not what this suite set: an empty environment, the README's
+    ``source ros2_ws/install/setup.bash``, a node. Its environment pins discovery to LOCALHOST
+    and names the loopback profile, and its receiving sockets bind 127.0.0.1."""
+    domain = int(private_domain_env()["ROS_DOMAIN_ID"])
+    setup = PROFILE.parents[1] / "install" / "setup.bash"
+    script = f"source {setup} && exec python {HERE / 'publisher_process.py'} /test_binding_setup"
+    proc = procs.start(["env", "-i", f"HOME={os.environ['HOME']}", f"ROS_DOMAIN_ID={domain}", "bash", "-c", script])
+    assert wait_for(lambda: any(p in rtps_ports(domain) for _, p in udp_sockets(proc.pid)), 30), procs
+    time.sleep(0.5)  # every transport opened
+    environ = dict(item.split("=", 1) for item in Path(f"/proc/{proc.pid}/environ").read_text().split("\0") if "=" in item)
+    assert environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE") == "LOCALHOST"
+    assert environ.get("FASTRTPS_DEFAULT_PROFILES_FILE") == str(PROFILE) and PROFILE.is_file()
+    receiving = [(a, p) for a, p in udp_sockets(proc.pid) if p in rtps_ports(domain)]
+    assert receiving and all(a == "127.0.0.1" for a, _ in receiving), udp_sockets(proc.pid)
 
 
 def test_every_receiving_socket_of_a_node_binds_loopback(procs):

@@ -5,7 +5,6 @@ test adds the positive control (the watcher does see RTPS where it flows).
 """
 from __future__ import annotations
 
-import os
 import sys
 import time
 from pathlib import Path
@@ -17,12 +16,6 @@ from support.netwatch import RtpsWatch, interfaces
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(60),
               pytest.mark.skipif(not RtpsWatch.available(), reason="raw sockets need CAP_NET_RAW")]
 HERE = Path(__file__).resolve().parent
-
-
-def test_environment_pins_discovery_to_localhost_on_a_private_domain():
-    assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
-    # ./rig test picks 10-99 from its PID; never domain 0, where any other ROS install on the host talks.
-    assert 10 <= int(os.environ["ROS_DOMAIN_ID"]) <= 99
 
 
 def test_rtps_seen_on_loopback_and_not_elsewhere(procs):

@@ -19,7 +19,7 @@ from aero_rig_nodes.cli.progress import Progress
 
 from support.rig import private_domain_env
 
-pytestmark = pytest.mark.timeout(240)
+pytestmark = [pytest.mark.ros, pytest.mark.timeout(240)]
 RUN = ["ros2", "run", "aero_rig_nodes", "bringup", "--test", "heave sine amplitude_m=0.001 frequency_hz=2 taper_s=0 duration_s=1"]
 
 

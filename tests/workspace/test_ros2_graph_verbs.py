@@ -11,6 +11,7 @@ from __future__ import annotations
 import re
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -18,7 +19,7 @@ import yaml
 
 from support.procs import ProcessGroup, wait_for
 
-pytestmark = pytest.mark.timeout(240)
+pytestmark = [pytest.mark.ros, pytest.mark.timeout(240)]
 HERE = Path(__file__).resolve().parent
 
 
@@ -57,9 +58,46 @@ def test_param_set_of_a_start_up_parameter_is_refused_and_changes_nothing(runnin
     assert ros2("param", "get", "/road_post", "test.amplitude_m").stdout.strip() == "Double value is: 0.005"
 
 
-def test_param_set_of_the_air_speed_takes_effect(running):
-    done = ros2("param", "set", "/aero_load", "wing.air_speed_mps", "40")
-    assert done.returncode == 0 and done.stdout.strip() == "Set parameter successful", done.stdout + done.stderr
+def _aero_load_of_a_still_chassis(executor, pub, loads, seq: int, timeout_s: float = 20.0):
+    """Send ChassisState ``seq`` (the body at rest) to the loader; its AeroLoad for it. The default
+    loader is the paper's quarter car: no aero map, so its steady load is the wing's D0 (U / U0)^2."""
+    from aero_rig_msgs.msg import ChassisState
+
+    pub.publish(ChassisState(seq=seq))
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
+        got = [m for m in loads if m.seq == seq]
+        if got:
+            return got[0]
+    raise AssertionError(f"no AeroLoad for chassis tick {seq} within {timeout_s:g} s")
+
+
+def test_param_set_of_the_air_speed_takes_effect(running, ros_context):
+    """The next load after ``param set`` is computed at the new speed: the wing's steady downforce
+    scales with U^2 (its trim load at 50 m/s times (40/50)^2), and the load says 40 m/s."""
+    import rclpy
+    from aero_rig_msgs.msg import AeroLoad, ChassisState
+    from rclpy.executors import SingleThreadedExecutor
+
+    # The loader answers when its plant listens: this node is that plant, by name.
+    node = rclpy.create_node("quarter_car_plant", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    try:
+        loads: list = []
+        node.create_subscription(AeroLoad, "aero_load", loads.append, 100)
+        pub = node.create_publisher(ChassisState, "chassis_state", 100)
+        assert wait_for(lambda: pub.get_subscription_count() >= 1, 30)
+        before = _aero_load_of_a_still_chassis(executor, pub, loads, 0)
+        done = ros2("param", "set", "/aero_load", "wing.air_speed_mps", "40")
+        assert done.returncode == 0 and done.stdout.strip() == "Set parameter successful", done.stdout + done.stderr
+        after = _aero_load_of_a_still_chassis(executor, pub, loads, 1)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+    assert before.air_speed_mps == 50.0 and after.air_speed_mps == 40.0
+    assert after.steady_force_n == pytest.approx(before.steady_force_n * (40.0 / 50.0) ** 2, rel=1e-12)
     assert ros2("param", "get", "/aero_load", "wing.air_speed_mps").stdout.strip() == "Double value is: 40.0"
     bad = ros2("param", "set", "/aero_load", "wing.air_speed_mps", "-3")
     assert bad.returncode == 1 and "Setting parameter failed" in bad.stdout
@@ -85,7 +123,9 @@ def test_topic_info_and_hz(running):
     hz = ros2("topic", "hz", running, "--count", "3")
     assert hz.returncode == 0, hz.stderr
     rates = [float(r) for r in re.findall(r"average rate: ([\d.]+)", hz.stdout)]
-    assert rates and all(0 < r < 1000 for r in rates)          # a rate, not a timing claim (the publisher's is 50 Hz)
+    # The publisher's timer ticks at 50 Hz; a busy machine delays ticks, it does not add any:
+    # 20 % below is a stalled publisher, 10 % above a wrong count (transit jitter is ~1 ms).
+    assert len(rates) == 3 and all(40.0 <= r <= 55.0 for r in rates), hz.stdout
 
 
 def test_node_info_lists_the_posts_topics(running):

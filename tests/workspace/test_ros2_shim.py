@@ -7,6 +7,10 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.ros
+
 EXECUTABLES = {"road_post", "quarter_car_plant", "aero_load", "bag_logger"}
 
 

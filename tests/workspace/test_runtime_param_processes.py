@@ -13,7 +13,7 @@ from aero_rig_nodes.bagio.reader import read_arrays
 from support.procs import ProcessGroup, wait_for
 from support.rig import private_domain_env
 
-pytestmark = pytest.mark.timeout(240)
+pytestmark = [pytest.mark.ros, pytest.mark.realtime, pytest.mark.timeout(240)]
 
 
 def test_param_set_during_a_realtime_run_is_taken_and_recorded(tmp_path):

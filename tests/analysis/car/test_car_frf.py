@@ -27,6 +27,8 @@ from aero_rig_nodes.physics.vehicle import (CarParams, VehicleConfig, car_ss, fr
 
 from analysis.car.car_runs import DT_S, MODE_SIGNS, model_of, random_run, record_of, sweep_run
 
+pytestmark = pytest.mark.ros
+
 F4, PAPER = "f4_single_seater", "paper_corners"
 MAX_DB, MAX_DEG, MIN_COHERENCE = 0.15, 1.0, 0.99
 CASES = [(F4, "pitch", "transient"), (F4, "heave", "transient"), (F4, "roll", "transient"),

@@ -21,6 +21,8 @@ from aero_rig_nodes.physics.vehicle import DiscreteCar, LoaderModel, car_loop_ss
 from analysis.car.car_lockstep import config_of, lockstep_run, log_sweep, mode_drive
 from analysis.car.car_runs import DT_S, record_of
 
+pytestmark = pytest.mark.ros
+
 CAR = "f4_single_seater"
 SEQUENCE = ("heave", "pitch", "roll")
 CORNERS = ("FL", "FR", "RL", "RR")

@@ -10,18 +10,16 @@
 Errors are ``BagError`` subclasses (errors.py), each naming the file and the problem.
 """
 
-from .errors import (BagCorruptError, BagEmptyError, BagError, BagMetadataError, BagNotFoundError,
-                     BagRecoveryError, BagTopicError, BagTruncatedError, BagTypeError, BagWriteError)
-from .reader import BagReader, TopicInfo, read_arrays, read_frames, to_frame
-from .recover import RecoveryReport, recover_bag
-from .summary import read_run_summary
-from .typestore import rig_msgtypes, rig_typestore
-from .writer import COMPRESSIONS, DEFAULT_CHUNK_SIZE, BagWriter
+from aero_rig_nodes.physics.lazy import lazy_exports
 
-__all__ = [
-    "BagWriter", "BagReader", "TopicInfo", "read_arrays", "read_frames", "to_frame",
-    "recover_bag", "RecoveryReport", "read_run_summary", "rig_typestore", "rig_msgtypes", "COMPRESSIONS",
-    "DEFAULT_CHUNK_SIZE", "BagError", "BagNotFoundError", "BagMetadataError", "BagEmptyError",
-    "BagTruncatedError", "BagCorruptError", "BagTopicError", "BagTypeError", "BagWriteError",
-    "BagRecoveryError",
-]
+# Loaded on first use: the recorder needs the writer, not the readers (rosbags' high-level
+# reader and mcap load in ~0.3 s, paid by every rig start otherwise).
+__all__, __getattr__, __dir__ = lazy_exports(__name__, {
+    "errors": ("BagCorruptError", "BagEmptyError", "BagError", "BagMetadataError", "BagNotFoundError",
+               "BagRecoveryError", "BagTopicError", "BagTruncatedError", "BagTypeError", "BagWriteError"),
+    "reader": ("BagReader", "TopicInfo", "read_arrays", "read_frames", "to_frame"),
+    "recover": ("RecoveryReport", "recover_bag"),
+    "summary": ("read_run_summary",),
+    "typestore": ("rig_msgtypes", "rig_typestore"),
+    "writer": ("COMPRESSIONS", "DEFAULT_CHUNK_SIZE", "BagWriter"),
+})

@@ -289,22 +289,28 @@ def _exit_text(nodes: list[NodeProcess], dead: dict[str, int | None], when: str)
 
 def stop_node(node: NodeProcess, timeout_s: float = STOP_TIMEOUT_S, spin=None) -> int | None:
     """SIGINT, wait (spinning ``spin`` meanwhile: the heartbeat goes on), SIGKILL after ``timeout_s``."""
-    proc = node.proc
-    if proc is None:
-        return None
-    if proc.poll() is None:
+    return stop_nodes([node], timeout_s, spin)[node.node_name]
+
+
+def stop_nodes(nodes: list[NodeProcess], timeout_s: float = STOP_TIMEOUT_S, spin=None) -> dict[str, int | None]:
+    """``stop_node`` for all at once: SIGINT to each, then one wait (each node's shutdown, its
+    last messages acknowledged and its DDS participant gone, takes ~0.5 s: nine in a row were
+    4-5 s of every run). Exit codes by node name (None: never started)."""
+    running = [n for n in nodes if n.proc is not None and n.proc.poll() is None]
+    for node in running:
         node.stopped_by_us = True
-        os.kill(proc.pid, signal.SIGINT)
-        end = time.monotonic() + timeout_s
-        while proc.poll() is None and time.monotonic() < end:
-            if spin is not None:
-                spin(0.05)
-            else:
-                time.sleep(0.05)
-        if proc.poll() is None:
-            os.kill(proc.pid, signal.SIGKILL)
-        proc.wait()
-    return proc.returncode
+        os.kill(node.proc.pid, signal.SIGINT)
+    end = time.monotonic() + timeout_s
+    while any(n.proc.poll() is None for n in running) and time.monotonic() < end:
+        if spin is not None:
+            spin(0.05)
+        else:
+            time.sleep(0.05)
+    for node in running:
+        if node.proc.poll() is None:
+            os.kill(node.proc.pid, signal.SIGKILL)
+        node.proc.wait()
+    return {n.node_name: (None if n.proc is None else n.proc.returncode) for n in nodes}
 
 
 def wait_armed(station: Station, nodes: list[NodeProcess], args: argparse.Namespace) -> str | None:
@@ -366,9 +372,7 @@ def finish(station: Station, nodes: list[NodeProcess], args: argparse.Namespace)
     ended_early = early_exits(nodes)
     for _ in range(4):  # let the last ticks and events arrive
         station.spin(0.05)
-    codes = {}
-    for node in [n for n in reversed(nodes) if n.executable != "bag_logger"]:
-        codes[node.node_name] = stop_node(node, spin=station.spin)
+    codes = stop_nodes([n for n in nodes if n.executable != "bag_logger"], spin=station.spin)
     aborted = signal.Signals(station.signal).name if station.signal else None
     summary = sup.summary(exit_codes=codes, aborted_by=aborted, early_exits=ended_early)
     logger = next((n for n in nodes if n.executable == "bag_logger"), None)
@@ -452,8 +456,7 @@ def run(args: argparse.Namespace, params_file: str) -> int:
             why = watch(station, nodes, args)
         summary = finish(station, nodes, args)
     finally:
-        for node in nodes:  # whatever happened above, nothing is left running
-            stop_node(node, timeout_s=5.0)
+        stop_nodes(nodes, timeout_s=5.0)  # whatever happened above, nothing is left running
         station.close()
     _say(f"run {run_id} ended ({why}); {summary.wall_s:.1f} s wall" if summary.wall_s == summary.wall_s
          else f"run {run_id} ended ({why})")

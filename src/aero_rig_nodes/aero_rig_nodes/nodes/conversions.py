@@ -10,8 +10,8 @@ from builtin_interfaces.msg import Time
 from numpy.typing import NDArray
 
 from aero_rig_nodes.nodes.cdr import FixedLayout
-from aero_rig_nodes.physics.plant import CornerState as CoreCorner
-from aero_rig_nodes.physics.vehicle import CarState, LoaderLoad
+from aero_rig_nodes.physics.vehicle.discrete import CarState
+from aero_rig_nodes.physics.vehicle.loader import LoaderLoad
 
 NS_PER_S = 1_000_000_000
 POST = FixedLayout(PostState)
@@ -35,31 +35,9 @@ def view_time(view) -> Time:
     return Time(sec=view.sec, nanosec=view.nanosec)
 
 
-def encode_corner(k: int, dt_ns: int, run_id: int, corner_id: int, road_m: float, core: CoreCorner,
-                  aero_force_n: float) -> bytes:
-    return CORNER.encode(
-        *split_ns(k, dt_ns), k, run_id, corner_id, road_m,
-        core.sprung_disp_m, core.sprung_vel_mps, core.sprung_acc_mps2,
-        core.unsprung_disp_m, core.unsprung_vel_mps, core.unsprung_acc_mps2,
-        core.suspension_compression_m, core.tire_compression_m, core.tire_load_change_N, core.tire_load_N,
-        aero_force_n)
-
-
 def encode_post(k: int, dt_ns: int, run_id: int, corner_id: int, mode: int, disp_m: float, vel_mps: float,
                 acc_mps2: float, command_m: float) -> bytes:
     return POST.encode(*split_ns(k, dt_ns), k, run_id, corner_id, mode, disp_m, vel_mps, acc_mps2, command_m)
-
-
-def encode_aero(k: int, dt_ns: int, run_id: int, loader: int, steady_n: float, circulatory_n: float,
-                added_mass_n: float, air_speed_mps: float, *, unsteady_velocity_n: float = 0.0,
-                inertial_n: float = 0.0, delivered_n: float | None = None, ax_mps2: float = 0.0,
-                ay_mps2: float = 0.0) -> bytes:
-    """AeroLoad k; an ideal loader (``delivered_n`` None) delivers its demand."""
-    demand = steady_n + circulatory_n + unsteady_velocity_n + inertial_n
-    delivered = demand if delivered_n is None else delivered_n
-    return AERO.encode(*split_ns(k, dt_ns), k, run_id, loader, delivered + added_mass_n, steady_n, circulatory_n,
-                       added_mass_n, unsteady_velocity_n, inertial_n, demand, delivered, demand - delivered,
-                       air_speed_mps, ax_mps2, ay_mps2)
 
 
 def encode_chassis(k: int, dt_ns: int, run_id: int, car: CarState, trim_ride_height_m: NDArray) -> bytes:

@@ -39,7 +39,7 @@ from aero_rig_nodes.nodes.gate import OutputGate
 from aero_rig_nodes.nodes.lifecycle import run_node
 from aero_rig_nodes.nodes.rig_node import RigNode
 from aero_rig_nodes.nodes.safety import EVENT_QOS_DEPTH, InputGuard, Interlock
-from aero_rig_nodes.nodes.vehicle_params import RIG_PARAMS, declare_vehicle
+from aero_rig_nodes.nodes.vehicle_params import RIG_PARAMS, declare_car_params
 from aero_rig_nodes.physics import road
 from aero_rig_nodes.physics.rigtest import TEST_PARAMETERS, TestDrive, specs_from_params
 
@@ -111,8 +111,8 @@ class RoadPost(RigNode):
         """(posts on the rig, wheelbase, track) of the car, for the test's road mode."""
         if self.settings["rig"] == "quarter_car":
             return 1, None, None
-        cfg = declare_vehicle(self, aero=False).config
-        return 4, float(cfg.axle_x_m[0] - cfg.axle_x_m[1]), float(abs(cfg.corner_y_m[0] - cfg.corner_y_m[1]))
+        car = declare_car_params(self)  # validated by the core; the car itself is the plant's to build
+        return 4, car.wheelbase_m, car.front_axle.track_m
 
     def command(self, k: int) -> float:
         if not self._block_start <= k < self._block_start + self._block.size:

@@ -27,18 +27,19 @@ models use ONE set (default: the k <= 0.5 set, since a quarter car's modes at
 
 from __future__ import annotations
 
-from typing import Literal, NamedTuple
+from typing import TYPE_CHECKING, Literal, NamedTuple
 
-import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.special import hankel2
 
 from .errors import ParameterError
 from .params import WingParams
 
+if TYPE_CHECKING:  # python-control and scipy.special are imported where used (process start-up)
+    import control
+
 __all__ = [
-    "JonesCoefficients", "JONES_LOW_K", "JONES_HIGH_K", "K_SWITCH", "TheodorsenModel",
+    "JonesCoefficients", "JONES_LOW_K", "JONES_HIGH_K", "K_SWITCH", "JONES_WEIGHTS", "JONES_FEEDTHROUGH", "TheodorsenModel",
     "TimeDomainModel", "time_domain_coefficients", "reduced_frequency", "reduced_time_s", "added_mass_kg",
     "added_mass_downforce_N", "circulatory_damping_Nspm", "jones_polynomials", "theodorsen_exact", "theodorsen_jones",
     "theodorsen", "theodorsen_tf", "circulatory_ss", "heave_position_frf",
@@ -56,6 +57,9 @@ class JonesCoefficients(NamedTuple):
 JONES_LOW_K = JonesCoefficients(0.045, 0.30)
 JONES_HIGH_K = JonesCoefficients(0.041, 0.32)
 K_SWITCH = 0.5
+# C = 0.5 + 0.165 a1/(x + a1) + 0.335 a2/(x + a2): the wake lags' weights and the feedthrough.
+JONES_WEIGHTS = (0.165, 0.335)
+JONES_FEEDTHROUGH = 0.5
 
 TheodorsenModel = Literal["jones_low_k", "jones_high_k", "jones_piecewise", "exact", "quasi_steady"]
 TimeDomainModel = Literal["jones_low_k", "jones_high_k", "quasi_steady"]
@@ -103,6 +107,8 @@ def theodorsen_exact(k: ArrayLike) -> NDArray[np.complex128]:
 
     Time convention exp(+i omega t), so Im C < 0 (lift lags). C(0) = 1 (limit).
     """
+    from scipy.special import hankel2
+
     k = np.atleast_1d(np.asarray(k, dtype=float))
     out = np.ones(k.shape, dtype=complex)
     pos = k > 0
@@ -138,6 +144,8 @@ def time_domain_coefficients(model: str) -> JonesCoefficients | None:
 
 def theodorsen_tf(wing: WingParams, model: TimeDomainModel = "jones_low_k") -> control.TransferFunction:
     """C(s) as a proper (bi-proper, C(0) = 1, C(inf) = 0.5) transfer function, x = k_r s."""
+    import control
+
     coeffs = time_domain_coefficients(model)
     if coeffs is None:
         return control.tf([1.0], [1.0])
@@ -155,6 +163,8 @@ def circulatory_ss(wing: WingParams, model: TimeDomainModel = "jones_low_k") -> 
     so the realisation is diagonal and well conditioned. For ``quasi_steady``
     the model is the static gain c_a (no states).
     """
+    import control
+
     ca = circulatory_damping_Nspm(wing)
     coeffs = time_domain_coefficients(model)
     if coeffs is None:
@@ -163,8 +173,8 @@ def circulatory_ss(wing: WingParams, model: TimeDomainModel = "jones_low_k") -> 
     poles = np.array(coeffs) / kr
     a = np.diag(-poles)
     b = poles.reshape(2, 1)
-    c = ca * np.array([[0.165, 0.335]])
-    return control.ss(a, b, c, [[0.5 * ca]], inputs=["heave_vel_mps"],
+    c = ca * np.array([JONES_WEIGHTS])
+    return control.ss(a, b, c, [[JONES_FEEDTHROUGH * ca]], inputs=["heave_vel_mps"],
                       outputs=["circulatory_downforce_N"], states=["wake_lag_1", "wake_lag_2"])
 
 

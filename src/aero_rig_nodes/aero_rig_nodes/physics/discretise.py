@@ -11,30 +11,36 @@ gives it for reporting.
 Convention: input heave velocity [m/s, positive up], output circulatory
 downforce increment [N, positive down], i.e. it can be fed straight into
 ``DiscreteQuarterCar.step(road_m, downforce_N)``.
+
+Two forms of the same discrete filter: ``sample_circulatory`` (python-control's
+``sample``: the analysis form) and ``wake_discretisation`` (closed form per first-order
+wake lag, numpy only: what the loaders run and reschedule with the air speed, and what the
+rate check ``require_rate`` evaluates, so a loader node never imports python-control).
+They agree to rounding (tests/physics/test_discretise.py).
 """
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.signal import lfilter
 
-from .aero import TimeDomainModel, circulatory_ss
+from .aero import (JONES_FEEDTHROUGH, JONES_WEIGHTS, TimeDomainModel, circulatory_damping_Nspm, circulatory_ss,
+                   reduced_time_s, theodorsen, time_domain_coefficients)
 from .errors import ParameterError, SampleRateError
 from .params import WingParams
 
-__all__ = ["Method", "DiscreteAeroFilter", "sample_circulatory", "discretisation_error", "require_rate"]
+if TYPE_CHECKING:
+    import control
+
+__all__ = ["Method", "DiscreteAeroFilter", "sample_circulatory", "wake_discretisation", "circulatory_frf_discrete",
+           "discretisation_error", "require_rate"]
 
 Method = Literal["tustin", "zoh"]
 
 
-def sample_circulatory(wing: WingParams, dt_s: float, method: Method = "tustin",
-                       prewarp_hz: float | None = None,
-                       model: TimeDomainModel = "jones_low_k") -> control.StateSpace:
-    """c_a C(s) sampled at ``dt_s`` [s] by ``method``; ``prewarp_hz`` only with Tustin."""
+def _check_sampling(dt_s: float, method: str, prewarp_hz: float | None) -> None:
     if not (np.isfinite(dt_s) and dt_s > 0):
         raise ParameterError(f"dt_s = {dt_s!r}: must be > 0")
     if method not in ("tustin", "zoh"):
@@ -44,9 +50,53 @@ def sample_circulatory(wing: WingParams, dt_s: float, method: Method = "tustin",
             raise ParameterError(f"prewarp_hz = {prewarp_hz!r}: only valid with method 'tustin'")
         if not (0 < prewarp_hz < 0.5 / dt_s):
             raise ParameterError(f"prewarp_hz = {prewarp_hz!r}: must be in (0, Nyquist = {0.5 / dt_s:g} Hz)")
+
+
+def sample_circulatory(wing: WingParams, dt_s: float, method: Method = "tustin",
+                       prewarp_hz: float | None = None,
+                       model: TimeDomainModel = "jones_low_k") -> control.StateSpace:
+    """c_a C(s) sampled at ``dt_s`` [s] by ``method``; ``prewarp_hz`` only with Tustin."""
+    _check_sampling(dt_s, method, prewarp_hz)
     sysc = circulatory_ss(wing, model)
     warp = None if prewarp_hz is None else 2.0 * np.pi * prewarp_hz
     return sysc.sample(dt_s, method=method, prewarp_frequency=warp)
+
+
+def wake_discretisation(poles_radps: ArrayLike, dt_s: float, method: Method, prewarp_hz: float | None
+                        ) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """(Ad, Bd, Cd/c, Dd/c) of c p / (s + p) per lag, elementwise (scipy's gbt for Tustin, exact ZOH)."""
+    p = np.asarray(poles_radps, float)
+    if method == "zoh":
+        ad = np.exp(-p * dt_s)
+        return ad, 1.0 - ad, np.ones_like(p), np.zeros_like(p)
+    if method != "tustin":
+        raise ParameterError(f"method = {method!r}: must be 'tustin' or 'zoh'")
+    t = dt_s if prewarp_hz is None else np.tan(np.pi * prewarp_hz * dt_s) / (np.pi * prewarp_hz)
+    den = 1.0 + 0.5 * p * t
+    return (1.0 - 0.5 * p * t) / den, t * p / den, 1.0 / den, 0.5 * t * p / den
+
+
+def circulatory_frf_discrete(wing: WingParams, dt_s: float, method: Method, freqs_hz: ArrayLike,
+                             prewarp_hz: float | None = None, model: TimeDomainModel = "jones_low_k"
+                             ) -> NDArray[np.complex128]:
+    """The sampled c_a C at z = exp(j omega dt) [N s/m], from the closed form per wake lag.
+
+    C(s) = 0.5 + sum_i w_i p_i / (s + p_i) with p_i = a_i / k_r (``aero.circulatory_ss``);
+    each lag is discretised alone (``wake_discretisation``), as the loaders run it.
+    """
+    _check_sampling(dt_s, method, prewarp_hz)
+    f = np.atleast_1d(np.asarray(freqs_hz, float))
+    ca = circulatory_damping_Nspm(wing)
+    coeffs = time_domain_coefficients(model)
+    if coeffs is None:
+        return np.full(f.shape, ca, dtype=complex)
+    z = np.exp(2j * np.pi * f * dt_s)
+    ad, bd, cd, dd = wake_discretisation(np.array(coeffs) / reduced_time_s(wing), dt_s, method, prewarp_hz)
+    out = np.full(f.shape, JONES_FEEDTHROUGH, dtype=complex)
+    for weight, a, b, c, d in zip(JONES_WEIGHTS, ad, bd, cd, dd):
+        out += weight * (c * b / (z - a) + d)
+    return ca * out
+
 
 
 class DiscreteAeroFilter:
@@ -96,6 +146,8 @@ class DiscreteAeroFilter:
 
     def filter(self, heave_vel_mps: ArrayLike) -> NDArray[np.float64]:
         """Vectorised twin of repeated ``step`` from the current state (state advanced too)."""
+        from scipy.signal import lfilter
+
         v = np.asarray(heave_vel_mps, float)
         y = self._d * v
         z = self._z.copy()
@@ -123,11 +175,13 @@ def discretisation_error(wing: WingParams, dt_s: float, method: Method, freqs_hz
                          ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """(magnitude error dB, phase error deg) of the sampled c_a C against the continuous one.
 
-    Error = discrete / continuous at each frequency (positive phase = lead).
+    Error = discrete / continuous at each frequency (positive phase = lead). Both sides
+    in numpy (``circulatory_frf_discrete``; c_a C(k) with k = omega c / 2U).
     """
     f = np.atleast_1d(np.asarray(freqs_hz, float))
-    disc = DiscreteAeroFilter.from_params(wing, dt_s, method, prewarp_hz, model).frequency_response(f)
-    cont = np.asarray(circulatory_ss(wing, model)(2j * np.pi * f), complex).reshape(f.shape)
+    disc = circulatory_frf_discrete(wing, dt_s, method, f, prewarp_hz, model)
+    k = 2.0 * np.pi * f * reduced_time_s(wing)
+    cont = circulatory_damping_Nspm(wing) * theodorsen(k, model)
     ratio = disc / cont
     return 20.0 * np.log10(np.abs(ratio)), np.angle(ratio, deg=True)
 

@@ -13,15 +13,16 @@ between samples, what ``control.forced_response`` assumes).
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import expm
-from scipy.signal import lfilter
 
 from .errors import PhysicsError
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["Hold", "DiscreteMatrices", "discretise_exact", "ModalSimulator"]
 
@@ -136,6 +137,8 @@ class ModalSimulator:
 
         Mode-major layout (one contiguous row per mode) keeps lfilter from copying.
         """
+        from scipy.signal import lfilter  # here, not at import: scipy.signal costs a node ~1 s to load
+
         ut = np.ascontiguousarray(u[start:stop].T)  # (m, chunk): BLAS-friendly
         wr, wc = _mul(self._g0r, ut), _cmul(self._g0c, ut)
         if self._g1 is not None:

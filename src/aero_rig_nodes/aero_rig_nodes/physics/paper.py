@@ -1,8 +1,8 @@
 """The paper's CFD heave tables (2-5) and steady tables (1, 6, 7), with transcription choices.
 
-The 25 CFD points are embedded (same content as ``shared/paper/cfd_heave_tables.csv``,
-so the package does not depend on a path outside the repository); ``load_cfd_points``
-can read that CSV instead.
+The 25 CFD points are embedded (same content as the paper folder's transcription
+``docs/paper/cfd_heave_tables.csv``, which the tests hold them to, so the installed package
+needs no file); ``load_cfd_points`` can read that CSV instead.
 
 Transcription choices (see the paper README):
 

@@ -3,7 +3,8 @@
 Profiles are functions of the tick index (t = k * dt) so a lockstep run is the same
 whatever the machine speed. All displacements in m, positive up, from the rig's zero.
 
-- step, sine, linear/log sine sweep (scipy.signal.chirp) with an optional raised-cosine
+- step, sine, linear/log sine sweep (the phase of scipy.signal.chirp, written out: a post
+  process need not load scipy.signal for a cosine) with an optional raised-cosine
   taper in and out, external drive files;
 - random road after ISO 8608: displacement PSD Gd(n) = Gd(n0) (n/n0)^-2 with
   n0 = 0.1 cycle/m and Gd(n0) = 16e-6 * 4**i m^3 for class i = 0..7 (A..H, the class
@@ -21,8 +22,6 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-from scipy.signal import chirp
-from scipy.special import k1
 
 ISO8608_CLASSES = "ABCDEFGH"
 ISO8608_N0_CPM = 0.1  # reference spatial frequency, cycle/m
@@ -165,6 +164,8 @@ def isotropic_coherence(n_cpm: np.ndarray | float, track_m: float) -> np.ndarray
     (1 for long waves, 0.5 at x = 1.26, below 0.01 for x > 6: for a 1.5 m track, wavelengths
     of 7.5 m are half coherent, those under 1.6 m independent).
     """
+    from scipy.special import k1  # here: only two-track roads need it
+
     x = 2 * np.pi * np.asarray(n_cpm, dtype=float) * float(track_m)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         return np.where(x > 0, x * k1(np.where(x > 0, x, 1.0)), 1.0)
@@ -261,8 +262,20 @@ def sweep_unit(t_s: np.ndarray, f0_hz: float, f1_hz: float, duration_s: float,
     t = np.asarray(t_s, dtype=float)
     inside = (t >= 0) & (t <= duration_s)
     out = np.zeros_like(t)
-    out[inside] = chirp(t[inside], f0_hz, duration_s, f1_hz, method=method, phi=-90.0)
+    out[inside] = np.sin(sweep_phase_rad(t[inside], f0_hz, f1_hz, duration_s, method))
     return out
+
+
+def sweep_phase_rad(t_s: np.ndarray, f0_hz: float, f1_hz: float, duration_s: float,
+                    method: str = "logarithmic") -> np.ndarray:
+    """Phase of the sweep, 2 pi times the integral of ``sweep_frequency_hz`` from 0 (scipy.signal.chirp's)."""
+    t = np.asarray(t_s, dtype=float)
+    if method == "linear":
+        return 2 * np.pi * (f0_hz * t + 0.5 * (f1_hz - f0_hz) / duration_s * t**2)
+    if f0_hz == f1_hz:
+        return 2 * np.pi * f0_hz * t
+    beta = duration_s / math.log(f1_hz / f0_hz)
+    return 2 * np.pi * beta * f0_hz * (np.power(f1_hz / f0_hz, t / duration_s) - 1.0)
 
 
 def sweep_frequency_hz(t_s: np.ndarray, f0_hz: float, f1_hz: float, duration_s: float,

@@ -6,19 +6,18 @@ force it adds; ``linear_terms`` if it is linear) in a module here, decorate it w
 ``@register`` and import the module below. ROS-free, like the rest of ``physics``.
 """
 
-from . import aero_effects, parameter_errors, suspension, tyre  # noqa: F401  (registers the effects)
-from .base import (FORCE_FIELDS, REGISTRY, SIGNAL_INPUTS, Effect, Forces, LinearTerms, Parameter, Signals,
-                   get_effect, register)
-from .effect_set import EffectSet, ParamDeclaration, load_model, parameter_declarations, write_params_yaml
-from .parameter_errors import ParameterErrorEffect
-from .simulate import (INPUT_HOLDS, MODEL_OUTPUTS, SIM_INPUTS, EffectSimulator, SimResult, TruthQuarterCar,
-                       effect_ss, road_slope, road_velocity, run_batch, sample_road_velocity, scheme_error,
-                       static_outputs)
+from aero_rig_nodes.physics.lazy import lazy_exports
 
-__all__ = [
-    "FORCE_FIELDS", "REGISTRY", "SIGNAL_INPUTS", "Effect", "Forces", "LinearTerms", "Parameter", "Signals",
-    "get_effect", "register", "EffectSet", "ParamDeclaration", "load_model", "parameter_declarations",
-    "write_params_yaml", "ParameterErrorEffect", "MODEL_OUTPUTS", "SIM_INPUTS", "EffectSimulator",
-    "SimResult", "TruthQuarterCar", "effect_ss", "road_velocity", "run_batch", "scheme_error",
-    "INPUT_HOLDS", "road_slope", "sample_road_velocity", "static_outputs",
-]
+from . import aero_effects, parameter_errors, suspension, tyre  # noqa: F401  (registers the effects)
+
+# The simulator (python-control, scipy.signal) loads on first use: the rig nodes list the
+# effects' parameters at start-up and need nothing else from here.
+__all__, __getattr__, __dir__ = lazy_exports(__name__, {
+    "base": ("FORCE_FIELDS", "REGISTRY", "SIGNAL_INPUTS", "Effect", "Forces", "LinearTerms", "Parameter", "Signals",
+             "get_effect", "register"),
+    "effect_set": ("EffectSet", "ParamDeclaration", "load_model", "parameter_declarations", "write_params_yaml"),
+    "parameter_errors": ("ParameterErrorEffect",),
+    "simulate": ("INPUT_HOLDS", "MODEL_OUTPUTS", "SIM_INPUTS", "EffectSimulator", "SimResult", "TruthQuarterCar",
+                 "effect_ss", "road_slope", "road_velocity", "run_batch", "sample_road_velocity", "scheme_error",
+                 "static_outputs"),
+})

@@ -7,7 +7,6 @@ import math
 from typing import Mapping
 
 import numpy as np
-from scipy.signal import lfilter
 
 from ..errors import PhysicsError
 from .base import Effect, Forces, LinearTerms, Parameter, Signals, register
@@ -92,6 +91,8 @@ class AeroLag(Effect):
         tau = p["time_constant_s"]
         if tau <= 0.0:
             return Forces(aero_N=np.zeros_like(circ))
+        from scipy.signal import lfilter  # whole records only; not at import (rig nodes list the effects)
+
         a = math.exp(-s.dt_s / tau)
         lagged = lfilter([0.0, 1.0 - a], [1.0, -a], circ)
         return Forces(aero_N=lagged - circ)

@@ -23,24 +23,24 @@ lift-off), ``statics`` (static equilibrium, aero platform), ``checks`` (the phys
 ``schema`` (parameter validation).
 """
 
-from .aeromap import AeroMap, AeroMapLinear
-from .config import AERO_MODELS, VehicleConfig
-from .discrete import CAR_STATE_FIELDS, CarState, DiscreteCar
-from .geometry import (BODY_DOF, CORNER_NAMES, FL, FR, LOADER_FRONT_LEFT, LOADER_FRONT_RIGHT, LOADER_NAMES,
-                       LOADER_REAR, RL, RR, LoaderSplit)
-from .loader import CarAeroLoads, LoaderLoad, LoaderModel
-from .loop import car_loop_ss, loop_labels, run_car_loop, simulate_car_loop
-from .modes import Mode, frf, modes
-from .params import CarParams
-from .simulate import CarSimulator, NonlinearCar, simulate_nonlinear
-from .statespace import CORNER_FIELDS, car_ss, plant_ss
-from .wings import WingStrip, strip_loads_frf
+from aero_rig_nodes.physics.lazy import lazy_exports
 
-__all__ = [
-    "AeroMap", "AeroMapLinear", "AERO_MODELS", "VehicleConfig", "CAR_STATE_FIELDS", "CarState", "DiscreteCar",
-    "BODY_DOF", "CORNER_NAMES", "FL", "FR", "RL", "RR", "LOADER_NAMES", "LOADER_FRONT_LEFT",
-    "LOADER_FRONT_RIGHT", "LOADER_REAR", "LoaderSplit", "CarAeroLoads", "LoaderLoad", "LoaderModel",
-    "car_loop_ss", "loop_labels", "run_car_loop", "simulate_car_loop", "Mode", "frf", "modes", "CarParams",
-    "CarSimulator", "NonlinearCar", "simulate_nonlinear", "CORNER_FIELDS", "car_ss", "plant_ss",
-    "WingStrip", "strip_loads_frf",
-]
+from .modes import Mode, frf, modes  # eager: ``modes`` is also the module's name (see physics.lazy)
+
+# Loaded on first use (``physics.lazy``): importing the package costs nothing.
+__all__, __getattr__, __dir__ = lazy_exports(__name__, {
+    "aeromap": ('AeroMap', 'AeroMapLinear'),
+    "config": ('AERO_MODELS', 'VehicleConfig'),
+    "discrete": ('CAR_STATE_FIELDS', 'CarState', 'DiscreteCar'),
+    "geometry": (
+        'BODY_DOF', 'CORNER_NAMES', 'FL', 'FR', 'LOADER_FRONT_LEFT', 'LOADER_FRONT_RIGHT', 'LOADER_NAMES',
+        'LOADER_REAR', 'RL', 'RR', 'LoaderSplit'
+    ),
+    "loader": ('CarAeroLoads', 'LoaderLoad', 'LoaderModel'),
+    "loop": ('car_loop_ss', 'loop_labels', 'run_car_loop', 'simulate_car_loop'),
+    "params": ('CarParams',),
+    "simulate": ('CarSimulator', 'NonlinearCar', 'simulate_nonlinear'),
+    "statespace": ('CORNER_FIELDS', 'car_ss', 'plant_ss'),
+    "wings": ('WingStrip', 'strip_loads_frf'),
+})
+__all__ += ["Mode", "frf", "modes"]

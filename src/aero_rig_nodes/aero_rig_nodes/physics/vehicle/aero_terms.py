@@ -23,14 +23,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..aero import time_domain_coefficients
+from ..aero import JONES_FEEDTHROUGH, JONES_WEIGHTS, time_domain_coefficients
 from .config import VehicleConfig
 from .geometry import body_rows
 
 __all__ = ["WakeLags", "wake_lags", "AeroTerms", "aero_terms"]
-
-_JONES_WEIGHTS = (0.165, 0.335)
-
 
 @dataclass(frozen=True)
 class WakeLags:
@@ -45,7 +42,7 @@ def wake_lags(model: str) -> WakeLags:
     coeffs = time_domain_coefficients(model)
     if coeffs is None:
         return WakeLags(1.0, np.zeros(0), np.zeros(0))
-    return WakeLags(0.5, np.array(_JONES_WEIGHTS), np.array(coeffs, float))
+    return WakeLags(JONES_FEEDTHROUGH, np.array(JONES_WEIGHTS), np.array(coeffs, float))
 
 
 @dataclass(frozen=True)

@@ -23,13 +23,15 @@ negative when downforce grows as the car goes down, i.e. a destabilising spring)
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.interpolate import RectBivariateSpline
 
 from .params import AeroMapParams
+
+if TYPE_CHECKING:  # scipy.interpolate is loaded by the maps that use it (a post needs none)
+    from scipy.interpolate import RectBivariateSpline
 
 __all__ = ["AeroMap", "AeroMapLinear"]
 
@@ -47,6 +49,8 @@ class AeroMap:
     """Evaluable steady map (forces in N, ride heights in m, positive down / up)."""
 
     def __init__(self, params: AeroMapParams) -> None:
+        from scipy.interpolate import RectBivariateSpline
+
         self.params = params
         self.front_grid_m = np.asarray(params.front_ride_height_m, float)
         self.rear_grid_m = np.asarray(params.rear_ride_height_m, float)

@@ -14,16 +14,19 @@ the returned ``CarState`` holds **views** into that buffer, overwritten by the n
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
-import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError, PhysicsError
+from ..lti import Lti
 from ..modal import ModalSimulator, discretise_exact
 from .config import VehicleConfig
-from .statespace import CORNER_FIELDS, plant_ss
+from .statespace import CORNER_FIELDS, plant_lti
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["ZohStepper", "CarState", "CAR_STATE_FIELDS", "DiscreteCar", "run_discrete"]
 
@@ -131,10 +134,10 @@ class CarState(NamedTuple):
 class DiscreteCar:
     """Streaming exact-ZOH car: ``step(road_m[n_corners], loader_force_change_N[n_loaders]) -> CarState``."""
 
-    def __init__(self, config: VehicleConfig, dt_s: float, *, sysc: control.StateSpace | None = None) -> None:
-        """``sysc`` defaults to ``plant_ss(config)`` (its outputs must be ``statespace.output_labels``)."""
+    def __init__(self, config: VehicleConfig, dt_s: float, *, sysc: Lti | control.StateSpace | None = None) -> None:
+        """``sysc`` defaults to ``plant_lti(config)`` (its outputs must be ``statespace.output_labels``)."""
         self.config = config
-        self.sysc = plant_ss(config) if sysc is None else sysc
+        self.sysc = plant_lti(config) if sysc is None else sysc
         self._stepper = ZohStepper(self.sysc.A, self.sysc.B, self.sysc.C, self.sysc.D, dt_s)
         self.dt_s = self._stepper.dt_s
         self.static_tire_load_N = config.static_tire_load_N

@@ -47,14 +47,14 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..discretise import Method, require_rate
+from ..discretise import Method, require_rate, wake_discretisation
 from ..errors import ParameterError
 from ..params import WingParams
 from .aero_terms import aero_terms
 from .config import VehicleConfig
 from .geometry import LoaderSplit
 
-__all__ = ["LoaderLoad", "CarAeroLoads", "LoaderModel", "wake_discretisation", "actuator_pole"]
+__all__ = ["LoaderLoad", "CarAeroLoads", "LoaderModel", "actuator_pole"]
 
 
 class LoaderLoad(NamedTuple):
@@ -70,20 +70,6 @@ class LoaderLoad(NamedTuple):
     delivered_N: float
     force_error_N: float
     applied_change_N: float
-
-
-def wake_discretisation(poles_radps: NDArray, dt_s: float, method: Method, prewarp_hz: float | None
-                        ) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-    """(Ad, Bd, Cd/c, Dd/c) of c p / (s + p) per lag, elementwise (scipy's gbt for Tustin, exact ZOH)."""
-    p = np.asarray(poles_radps, float)
-    if method == "zoh":
-        ad = np.exp(-p * dt_s)
-        return ad, 1.0 - ad, np.ones_like(p), np.zeros_like(p)
-    if method != "tustin":
-        raise ParameterError(f"method = {method!r}: must be 'tustin' or 'zoh'")
-    t = dt_s if prewarp_hz is None else np.tan(np.pi * prewarp_hz * dt_s) / (np.pi * prewarp_hz)
-    den = 1.0 + 0.5 * p * t
-    return (1.0 - 0.5 * p * t) / den, t * p / den, 1.0 / den, 0.5 * t * p / den
 
 
 def actuator_pole(bandwidth_hz: float, dt_s: float) -> float:

@@ -13,15 +13,17 @@ velocities; both are m/s) is labelled "wake lag".
 
 from __future__ import annotations
 
-from typing import NamedTuple, Sequence
+from typing import TYPE_CHECKING, NamedTuple, Sequence
 
-import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .config import VehicleConfig
 from .geometry import BODY_DOF
 from .mechanics import mass_matrix
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["Mode", "modes", "frf"]
 

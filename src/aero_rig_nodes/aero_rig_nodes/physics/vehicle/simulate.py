@@ -29,7 +29,7 @@ from .config import VehicleConfig
 from .corner_forces import bump_stop_force_N, lift_off_correction_N
 from .discrete import CarState, DiscreteCar, run_discrete
 from .mechanics import suspension_matrix, unsprung_matrix
-from .statespace import AeroMode, car_ss, plant_ss
+from .statespace import AeroMode, car_ss, plant_lti
 
 __all__ = ["CarSimulator", "NonlinearCar", "simulate_nonlinear", "substeps_for"]
 
@@ -120,7 +120,7 @@ class NonlinearCar:
         self.substeps = substeps_for(config, self.dt_s) if substeps is None else int(substeps)
         if self.substeps < 1:
             raise ParameterError(f"substeps = {substeps!r}: must be >= 1")
-        sysc = plant_ss(config, corner_forces=True)
+        sysc = plant_lti(config, corner_forces=True)
         self._lin = DiscreteCar(config, self.dt_s)          # the linear twin (for its CarState layout)
         self._ad, self._bd, _ = discretise_exact(sysc.A, sysc.B, self.dt_s / self.substeps, "zoh")
         self._c, self._d = np.asarray(sysc.C, float), np.asarray(sysc.D, float)

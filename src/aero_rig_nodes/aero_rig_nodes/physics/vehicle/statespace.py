@@ -1,5 +1,8 @@
 """Continuous state spaces of the vehicle (python-control, named inputs/outputs/states).
 
+* ``plant_lti(config)``: the plant's matrices (``physics.lti.Lti``), what the plant node steps
+  without importing python-control; ``plant_ss`` is the same as a ``control.StateSpace``.
+
 * ``plant_ss(config)``: the plant node's model. Mechanics plus the wings' apparent mass;
   every other aero force comes from outside on ``loader_force_change_N[...]``.
 * ``car_ss(config, aero)``: the car with its aerodynamics closed inside (no loader lag,
@@ -19,20 +22,24 @@ sampled output y = C x + D u with inputs held is the left limit at a sample.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-import control
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
+from ..lti import Lti
 from .aero_terms import AeroTerms, aero_terms
 from .config import VehicleConfig
 from .geometry import BODY_ACC, BODY_DOF, BODY_VEL
+if TYPE_CHECKING:
+    import control
+
 from .mechanics import (body_force_matrix, damping_matrix, loader_force_matrix, mass_matrix, road_force_matrix,
                         road_vel_force_matrix, stiffness_matrix, suspension_matrix, unsprung_matrix)
 
-__all__ = ["CORNER_FIELDS", "AeroMode", "input_labels", "output_labels", "state_labels", "plant_ss", "car_ss"]
+__all__ = ["CORNER_FIELDS", "AeroMode", "input_labels", "output_labels", "state_labels", "plant_lti", "plant_ss",
+           "car_ss"]
 
 CORNER_FIELDS = ("sprung_disp_m", "unsprung_disp_m", "sprung_vel_mps", "unsprung_vel_mps", "sprung_acc_mps2",
                  "unsprung_acc_mps2", "suspension_compression_m", "tire_compression_m", "tire_load_change_N")
@@ -128,7 +135,12 @@ def _mechanical(config: VehicleConfig, added_mass: bool) -> tuple[NDArray, ...]:
 
 
 def plant_ss(config: VehicleConfig, *, added_mass: bool = True, corner_forces: bool = False
-             ) -> control.StateSpace:
+             ) -> "control.StateSpace":
+    """``plant_lti`` as a python-control state space."""
+    return plant_lti(config, added_mass=added_mass, corner_forces=corner_forces).to_control()
+
+
+def plant_lti(config: VehicleConfig, *, added_mass: bool = True, corner_forces: bool = False) -> Lti:
     """The plant node's car: mechanics (+ the wings' apparent mass); aero forces come in from the loaders.
 
     ``corner_forces`` adds inputs ``suspension_force_N[corner]`` (pushing body and wheel
@@ -147,12 +159,14 @@ def plant_ss(config: VehicleConfig, *, added_mass: bool = True, corner_forces: b
     rows = _standard_rows(config, n_u, 0, tire_col)
     mats = _assemble(m, k, c, f, rows, np.zeros((config.n_dof, 0)), np.zeros((0, 0)),
                      np.zeros((0, 2 * config.n_dof)), np.zeros((0, n_u)))
-    return control.ss(*mats, inputs=inputs, outputs=output_labels(config), states=state_labels(config))
+    return Lti(*mats, inputs, output_labels(config), state_labels(config))
 
 
 def car_ss(config: VehicleConfig, aero: AeroMode = "transient", *, map_stiffness: bool = True
-           ) -> control.StateSpace:
+           ) -> "control.StateSpace":
     """The car with its aerodynamics closed inside (what a car on a road would do; no loop delay)."""
+    import control
+
     if aero not in ("transient", "quasi_steady", "none"):
         raise ParameterError(f"aero = {aero!r}: must be 'transient', 'quasi_steady' or 'none'")
     cfg = config if aero != "quasi_steady" else config.with_(theodorsen_model="quasi_steady")

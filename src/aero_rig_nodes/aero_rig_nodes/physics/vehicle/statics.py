@@ -15,7 +15,6 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import fsolve
 
 from ..errors import PhysicsError
 from .config import VehicleConfig
@@ -45,6 +44,8 @@ def static_state(config: VehicleConfig) -> StaticState:
 
 def platform_at_speed(config: VehicleConfig, speed_mps: float) -> StaticState:
     """Equilibrium at ``speed_mps`` (same density), relative to trim: the aero platform."""
+    from scipy.optimize import fsolve  # here: a node builds its car without the solver
+
     amap = config.aero_map
     if amap is None:
         raise PhysicsError(f"{config.name}: no aero map, the platform does not depend on ride height")

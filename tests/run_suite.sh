@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# The whole suite, as `./rig test` (and CI) runs it, inside the built environment:
+#   1. everything but the real-time tests, on WORKERS pytest-xdist workers (each its own ROS
+#      domain: tests/support/domains.py), a module's tests on one worker (--dist loadscope:
+#      a module's shared bring-up runs once);
+#   2. the real-time tests alone, one at a time (their verdicts count deadline misses, which a
+#      second worker beside them would cause);
+#   3. the 20 slowest tests of both, from their JUnit reports (kept in ros2_ws/log/tests/).
+# Exit code: the first phase that failed (both always run).
+set -uo pipefail
+workers="${1:-2}"
+out="ros2_ws/log/tests"
+mkdir -p "$out"
+t0=$SECONDS
+python -m pytest -n "$workers" --dist loadscope -m "not realtime" --junitxml="$out/parallel.xml" -o junit_family=xunit1
+first=$?
+t1=$SECONDS
+python -m pytest -m realtime --junitxml="$out/realtime.xml" -o junit_family=xunit1
+second=$?
+echo "[rig] suite: parallel part $((t1 - t0)) s on $workers workers, real-time part $((SECONDS - t1)) s, total $((SECONDS - t0)) s" >&2
+python tests/support/slowest.py "$out/parallel.xml" "$out/realtime.xml" --top 20
+if [[ $first -ne 0 ]]; then exit "$first"; fi
+# pytest exits 5 when no test is selected: no real-time test is not a failure.
+if [[ $second -ne 0 && $second -ne 5 ]]; then exit "$second"; fi
+exit 0
