@@ -28,6 +28,7 @@ os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 90))
 os.environ["ROS_DOMAIN_ID"] = str(suite_domain(int(os.environ["ROS_DOMAIN_ID"])))
 os.environ.setdefault("ROS_LOG_DIR", tempfile.mkdtemp(prefix="aero_rig_roslog_"))
 os.environ.setdefault("MPLBACKEND", "Agg")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy loads: one core per worker (./rig test)
 # The rig's Fast DDS profile (./rig and setup.bash set it too): every socket DDS listens on is 127.0.0.1.
 os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE",
                       str(Path(__file__).resolve().parents[1] / "ros2_ws" / "dds" / "fastdds_loopback.xml"))
@@ -103,12 +104,16 @@ def _cpu_s() -> float:
 
 
 @pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_setup(item):
+    item._cpu_start = _cpu_s()  # before its fixtures: a shared bring-up counts to the first test using it
+    yield
+
+
+@pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item, call):
     """Each test's CPU time (setup to teardown, with the processes it started) goes into its
     report as the ``cpu_s`` property: the JUnit reports carry it to tests/support/slowest.py."""
-    if call.when == "setup":
-        item._cpu_start = _cpu_s()
-    elif call.when == "teardown" and hasattr(item, "_cpu_start"):
+    if call.when == "teardown" and hasattr(item, "_cpu_start"):
         item.user_properties.append(("cpu_s", round(_cpu_s() - item._cpu_start, 2)))
     yield
 

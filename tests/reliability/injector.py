@@ -33,7 +33,7 @@ def main(kind: str) -> int:
     if not seen:
         return 1
     run_id = seen[-1].run_id
-    time.sleep(1.0)  # the readers match meanwhile
+    time.sleep(0.3)  # started with the rig, its readers matched during the start; a last margin
     for _ in range(5):
         if kind == "chassis_seq":     # a plant tick no plant can have reached
             progress.publish(ChassisState(seq=10**12, run_id=run_id))

@@ -47,7 +47,9 @@ def alive(pid: int) -> bool:
 
 
 class RigRun:
-    def __init__(self, bag: Path, *args: str, post: tuple[str, ...] = ("test.duration_s:=30.0",)) -> None:
+    def __init__(self, bag: Path, *args: str, post: tuple[str, ...] = ("test.duration_s:=30.0",),
+                 inject: str | None = None) -> None:
+        """``inject``: start ``injector.py`` with this kind beside the rig now; it waits for RUN."""
         self.bag = bag
         self.env = private_domain_env()
         argv = ["ros2", "run", "aero_rig_nodes", "bringup", "--verbose", "--bag", str(bag), "--timeout", "120",
@@ -59,6 +61,9 @@ class RigRun:
         for stream, sink in ((self.proc.stdout, self.out), (self.proc.stderr, self.err)):
             threading.Thread(target=self._read, args=(stream, sink), daemon=True).start()
         self.nodes: dict[int, str] = {}
+        self.injector = None if inject is None else subprocess.Popen(
+            [sys.executable, str(HERE / "injector.py"), inject], env=self.env, stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE, text=True, start_new_session=True)
 
     @staticmethod
     def _read(stream, sink: list[str]) -> None:
@@ -79,9 +84,10 @@ class RigRun:
     def signal_node(self, executable: str, sig: int) -> None:
         os.kill(self.pid_of(executable), sig)
 
-    def inject(self, kind: str) -> subprocess.CompletedProcess:
-        return subprocess.run([sys.executable, str(HERE / "injector.py"), kind], env=self.env, capture_output=True,
-                              text=True, timeout=60)
+    def injected(self, timeout_s: float = 60.0) -> subprocess.CompletedProcess:
+        """The injector's end (it exits once it sent its strays)."""
+        out, err = self.injector.communicate(timeout=timeout_s)
+        return subprocess.CompletedProcess(self.injector.args, self.injector.returncode, out, err)
 
     def finish(self, timeout_s: float = 120.0) -> int:
         try:
@@ -107,7 +113,8 @@ class RigRun:
         return [f"{exe} ({pid})" for pid, exe in self.nodes.items() if alive(pid)]
 
     def kill_all(self) -> None:
-        for pid in [self.proc.pid, *self.nodes]:
+        extra = [self.injector.pid] if self.injector is not None else []
+        for pid in [self.proc.pid, *self.nodes, *extra]:
             for sig in (signal.SIGCONT, signal.SIGKILL):
                 try:
                     os.kill(pid, sig)

@@ -6,6 +6,16 @@ one bad thing to it once it runs, and checks: the verdict is not a pass (bringup
 code, or for a killed supervisor the verdict stored in the bag), the one-line reason
 names the fault, the bag reads back (strictly, or up to its last chunk for a killed
 recorder) and no node outlives the run. The README's reliability table is this list.
+
+A row's test is as long as its fault needs (what a row costs is the rig's start and its
+ticks, not the fault): a kill or a stop ends the run when it lands, so 5 s of test is
+plenty; a stray is rejected when it arrives, and its injector is started with the rig (it
+waits for RUN, then sends at once), so 6 s of test (3-4 s of wall here) outlast it; the
+recorder stall needs the rig to run on while the recorder is stopped (3 s, from 1 s after
+RUN) for its queue to overflow, so 12 s, with the recorder's queue cut to 500 messages a topic
+(``--logger queue_depth:=500``): at its default 10,000 (and the writers' 10,000) a stall
+must outlast ~10 s of ticks before anything is lost, which is the recorder working as
+designed, not the fault this row injects.
 """
 from __future__ import annotations
 
@@ -47,11 +57,14 @@ def signal_pid(pid: int, sig: int) -> None:
         pass
 
 
-def _inject(kind: str) -> Callable[[RigRun], None]:
-    def act(run: RigRun) -> None:
-        done = run.inject(kind)
-        assert done.returncode == 0, done.stderr
-    return act
+def _injected(run: RigRun) -> None:
+    """The stray was sent (the injector, started with the rig, waited for RUN)."""
+    done = run.injected()
+    assert done.returncode == 0, done.stderr
+
+
+SHORT = ("test.duration_s:=5.0",)    # a kill or a stop: the run ends when it lands
+STRAY = ("test.duration_s:=6.0",)    # outlasts an injector that sends at RUN
 
 
 @dataclass(frozen=True)
@@ -60,7 +73,9 @@ class Row:
     act: Callable[[RigRun], None]
     reason: str                      # in the one-line verdict
     exit_code: int | None = 1        # bringup's; None: bringup itself was killed
-    post: tuple[str, ...] = ("test.duration_s:=20.0",)
+    post: tuple[str, ...] = SHORT
+    inject: str | None = None        # the stray the injector sends, started with the rig
+    args: tuple[str, ...] = ()       # more bringup arguments
 
 
 ROWS = [
@@ -71,8 +86,8 @@ ROWS = [
     Row("kill -9 bag_logger", _signal("bag_logger", signal.SIGKILL), "bag_logger exited early (code -9)"),
     Row("SIGSTOP quarter_car_plant for 5 s", _stop_for("quarter_car_plant", 5.0),
         "from /quarter_car_plant"),  # the post, blocked on the plant, names it (not itself)
-    Row("SIGSTOP bag_logger for 8 s (recorder stall)", _stop_for("bag_logger", 8.0, after_s=1.0),
-        "the recorder lost", post=("test.duration_s:=60.0",)),
+    Row("SIGSTOP bag_logger for 3 s (recorder stall)", _stop_for("bag_logger", 3.0, after_s=1.0),
+        "the recorder lost", post=("test.duration_s:=12.0",), args=("--logger", "queue_depth:=500")),
     Row("kill -9 the supervisor (bringup)", lambda run: signal_pid(run.proc.pid, signal.SIGKILL),
         "INCOMPLETE: no supervisor ended this run", exit_code=None),
     Row("SIGSTOP the supervisor for 5 s", _stop_for(None, 5.0), "supervisor_stalled"),
@@ -83,17 +98,18 @@ ROWS = [
     # The supervisor refuses every stray plant tick itself (5, exact); the post's own count
     # reaches the summary through its rate-limited events and may be short of 5 when the run
     # ends within their period, so the row holds the supervisor's.
-    Row("stray plant tick (plant_progress) with seq 10^12", _inject("chassis_seq"), "5 at /rig_supervisor"),
-    Row("stray post_state of another corner", _inject("post_corner"), "input rejected"),
-    Row("flood of post_state from the future", _inject("post_seq"), "input rejected"),
-    Row("air speed 1e300 and inf on air_speed", _inject("air_speed"), "input rejected"),
+    Row("stray plant tick (plant_progress) with seq 10^12", _injected, "5 at /rig_supervisor", post=STRAY,
+        inject="chassis_seq"),
+    Row("stray post_state of another corner", _injected, "input rejected", post=STRAY, inject="post_corner"),
+    Row("flood of post_state from the future", _injected, "input rejected", post=STRAY, inject="post_seq"),
+    Row("air speed 1e300 and inf on air_speed", _injected, "input rejected", post=STRAY, inject="air_speed"),
 ]
 
 
 @pytest.mark.parametrize("row", ROWS, ids=[r.fault for r in ROWS])
 def test_fault_ends_the_run_failed_with_its_reason_a_readable_bag_and_no_orphan(row: Row, tmp_path):
     bag = tmp_path / "bag"
-    run = RigRun(bag, post=row.post)
+    run = RigRun(bag, *row.args, post=row.post, inject=row.inject)
     try:
         run.wait_running()
         row.act(run)

@@ -48,7 +48,7 @@ def test_a_run_after_a_crash_of_the_last_one_works(tmp_path):
 
 
 def test_a_second_rig_on_the_same_domain_is_refused_and_the_first_goes_on(tmp_path):
-    first = RigRun(tmp_path / "first", post=("test.duration_s:=20.0",))
+    first = RigRun(tmp_path / "first", post=("test.duration_s:=10.0",))  # outlasts the second's refusal (~3 s)
     try:
         first.wait_running()
         second = run_bringup("--bag", str(tmp_path / "second"), "--timeout", "60", "--post", "test.duration_s:=0.5",
