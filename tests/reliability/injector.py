@@ -1,10 +1,12 @@
 """A stray on a running rig's topics: what a wrong node, a test tool or a second rig might send.
 
-    python injector.py chassis_seq|post_corner|post_seq|air_speed
+    python injector.py chassis_seq|post_corner|post_seq|air_speed|ticks:N
 
 Learns the run's id from ``run_control`` (latched), waits for RUN, sends one kind of bad
 message a few times, exits 0 (1 if no run was found within 30 s). For the fault-injection
 tests: the rig must reject each one, report it, and end its run with a failed verdict.
+``ticks:N`` sends nothing: it exits once the plant's progress has reached tick N (a fault
+row that must last N ticks of the rig, however fast the machine runs it).
 """
 from __future__ import annotations
 
@@ -24,6 +26,8 @@ def main(kind: str) -> int:
     node = rclpy.create_node("fault_injector")
     seen: list[RunControl] = []
     node.create_subscription(RunControl, "run_control", seen.append, RUN_CONTROL_QOS)
+    if kind.startswith("ticks:"):
+        return _wait_for_tick(node, seen, int(kind.split(":", 1)[1]))
     progress = node.create_publisher(ChassisState, "plant_progress", 10)
     post = node.create_publisher(PostState, "post_state", 10)
     speed = node.create_publisher(Float64, "air_speed", 10)
@@ -49,6 +53,20 @@ def main(kind: str) -> int:
     node.destroy_node()
     rclpy.shutdown()
     return 0
+
+
+def _wait_for_tick(node, seen: list, tick: int, timeout_s: float = 120.0) -> int:
+    """Spin until the plant's progress (ChassisState every few ticks) reaches ``tick``."""
+    reached = []
+    node.create_subscription(ChassisState, "plant_progress", lambda m: reached.append(m.seq), 100)
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.05)
+        if seen and reached and reached[-1] >= tick and seen[-1].run_id == seen[0].run_id:
+            node.destroy_node()
+            rclpy.shutdown()
+            return 0
+    return 1
 
 
 if __name__ == "__main__":

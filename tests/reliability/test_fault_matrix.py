@@ -11,11 +11,10 @@ A row's test is as long as its fault needs (what a row costs is the rig's start 
 ticks, not the fault): a kill or a stop ends the run when it lands, so 5 s of test is
 plenty; a stray is rejected when it arrives, and its injector is started with the rig (it
 waits for RUN, then sends at once), so 6 s of test (3-4 s of wall here) outlast it; the
-recorder stall needs the rig to run on while the recorder is stopped (3 s, from 1 s after
-RUN) for its queue to overflow, so 12 s, with the recorder's queue cut to 500 messages a topic
-(``--logger queue_depth:=500``): at its default 10,000 (and the writers' 10,000) a stall
-must outlast ~10 s of ticks before anything is lost, which is the recorder working as
-designed, not the fault this row injects.
+recorder stall needs the rig to run on while the recorder is stopped until more ticks have
+passed it than the writers keep for a late reader (10,000, ``nodes.common.TICK_PUBLISH_DEPTH``;
+a shorter stall loses nothing, as designed): stopped from 0.3 s after RUN until the plant is
+at tick 13,000 (watched by the injector, however fast the machine), of a 16 s test.
 """
 from __future__ import annotations
 
@@ -57,6 +56,19 @@ def signal_pid(pid: int, sig: int) -> None:
         pass
 
 
+def _stop_until_tick(exe: str, after_s: float) -> Callable[[RigRun], None]:
+    """SIGSTOP a node ``after_s`` after RUN, SIGCONT once the plant is at the injector's tick."""
+    def act(run: RigRun) -> None:
+        time.sleep(after_s)
+        pid = run.pid_of(exe)
+        signal_pid(pid, signal.SIGSTOP)
+        try:
+            _injected(run)
+        finally:
+            signal_pid(pid, signal.SIGCONT)
+    return act
+
+
 def _injected(run: RigRun) -> None:
     """The stray was sent (the injector, started with the rig, waited for RUN)."""
     done = run.injected()
@@ -75,7 +87,6 @@ class Row:
     exit_code: int | None = 1        # bringup's; None: bringup itself was killed
     post: tuple[str, ...] = SHORT
     inject: str | None = None        # the stray the injector sends, started with the rig
-    args: tuple[str, ...] = ()       # more bringup arguments
 
 
 ROWS = [
@@ -86,8 +97,8 @@ ROWS = [
     Row("kill -9 bag_logger", _signal("bag_logger", signal.SIGKILL), "bag_logger exited early (code -9)"),
     Row("SIGSTOP quarter_car_plant for 5 s", _stop_for("quarter_car_plant", 5.0),
         "from /quarter_car_plant"),  # the post, blocked on the plant, names it (not itself)
-    Row("SIGSTOP bag_logger for 3 s (recorder stall)", _stop_for("bag_logger", 3.0, after_s=1.0),
-        "the recorder lost", post=("test.duration_s:=12.0",), args=("--logger", "queue_depth:=500")),
+    Row("SIGSTOP bag_logger for over 10,000 ticks (recorder stall)", _stop_until_tick("bag_logger", after_s=0.3),
+        "the recorder lost", post=("test.duration_s:=16.0",), inject="ticks:13000"),
     Row("kill -9 the supervisor (bringup)", lambda run: signal_pid(run.proc.pid, signal.SIGKILL),
         "INCOMPLETE: no supervisor ended this run", exit_code=None),
     Row("SIGSTOP the supervisor for 5 s", _stop_for(None, 5.0), "supervisor_stalled"),
@@ -109,7 +120,7 @@ ROWS = [
 @pytest.mark.parametrize("row", ROWS, ids=[r.fault for r in ROWS])
 def test_fault_ends_the_run_failed_with_its_reason_a_readable_bag_and_no_orphan(row: Row, tmp_path):
     bag = tmp_path / "bag"
-    run = RigRun(bag, *row.args, post=row.post, inject=row.inject)
+    run = RigRun(bag, post=row.post, inject=row.inject)
     try:
         run.wait_running()
         row.act(run)

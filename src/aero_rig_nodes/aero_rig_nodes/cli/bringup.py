@@ -2,14 +2,14 @@
 
     ros2 run aero_rig_nodes bringup [--rig quarter_car|seven_post] [--params FILE] [--bag DIR]
         [--no-aero | --aero-model none|steady|quasi_steady|transient]
-        [--post name:=value ...] [--plant name:=value ...] [--aero name:=value ...] [--logger name:=value ...]
+        [--post name:=value ...] [--plant name:=value ...] [--aero name:=value ...]
         [--timing lockstep|realtime] [--rate-hz HZ] [--timeout S] [--live [PORT]] [--quiet | --verbose]
 
 ``--rig quarter_car`` (default): road_post, quarter_car_plant, aero_load, the paper's
 corner. ``--rig seven_post``: four road_post (road_post_fl/_fr/_rl/_rr), car_plant and
 three aero_load (aero_load_fl/_fr/_rear), the car of the params file (default: the
 packaged F4 single-seater). ``--post`` overrides go to every post, ``--aero`` to every
-loader, ``--logger`` to the recorder (``nodes.rig_layout`` names the nodes and their start gates).
+loader (``nodes.rig_layout`` names the nodes and their start gates).
 
 The rig supervisor (``nodes.supervisor.RunSupervisor``) in this process owns the run:
 
@@ -60,7 +60,7 @@ RIG_NODE_PREFIXES = ("road_post", "quarter_car_plant", "car_plant", "aero_load",
 SUPERVISOR_TIMEOUT_S = 3.0   # nodes stop when the supervisor's heartbeat is gone this long
 STARTUP_TIMEOUT_S = 60.0     # every node up and heard within this
 STOP_TIMEOUT_S = 15.0        # per node, after SIGINT, before SIGKILL
-OVERRIDE_GROUPS = ("post", "plant", "aero", "logger")   # --post NAME:=VALUE ... for those nodes
+OVERRIDE_GROUPS = ("post", "plant", "aero")   # --post NAME:=VALUE ... for those nodes
 LEASE_S = 6.0                # the DDS participant lease of the rig's Fast DDS profile (ros2_ws/dds)
 
 
@@ -137,7 +137,7 @@ def plan(args: argparse.Namespace, run_id: int, params_file: str) -> list[NodePr
     extra = {"post": [f"timing:={args.timing}", "wait_for_start:=true"] + args.post + segments,
              "plant": [f"timing:={args.timing}", "wait_for_start:=true", f"aero_model:={args.aero_model}"]
              + args.plant, "loader": [f"aero_model:={args.aero_model}"] + test + args.aero,
-             "logger": [f"output_dir:={args.bag}", f"params_file:={Path(params_file).resolve()}"] + args.logger}
+             "logger": [f"output_dir:={args.bag}", f"params_file:={Path(params_file).resolve()}"]}
     nodes = []
     for spec in rig_layout(args.rig, aero=not args.no_aero, logger=bool(args.bag)):
         fixed = [f"{k}:={_value(v)}" for k, v in spec.params.items()]
@@ -496,8 +496,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--rate-hz", type=_positive_float, default=1000.0)
     for name in OVERRIDE_GROUPS:
         parser.add_argument(f"--{name}", nargs="*", default=[], metavar="NAME:=VALUE",
-                            help=f"parameter overrides for the {name} node{'s' if name != 'plant' else ''}"
-                            + (" (the recorder, with --bag)" if name == "logger" else ""))
+                            help=f"parameter overrides for the {name} node{'s' if name != 'plant' else ''}")
     parser.add_argument("--timeout", type=_positive_float, default=300.0, help="wall-clock limit, s")
     parser.add_argument("--live", type=int, nargs="?", const=8765, metavar="PORT",
                         help="with the live bridge: Foxglove at ws://127.0.0.1:PORT (default 8765)")
