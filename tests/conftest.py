@@ -59,6 +59,22 @@ if WITHOUT_ROS:
     sys.meta_path.insert(0, _NoRos())
 
 
+def pytest_collection_modifyitems(config, items) -> None:
+    """Scheduling for pytest-xdist (``--dist loadgroup``), which changes no test:
+
+    * a module whose tests share a module- or session-scoped fixture (a bring-up, a recorded
+      bag) is one group, run on one worker, so the fixture is built once;
+    * the tests that start rigs (``ros``) go out first: they are the long ones, and a long
+      test handed out last keeps one core busy while the other has nothing left.
+    """
+    for item in items:
+        info = getattr(item, "_fixtureinfo", None)
+        defs = [] if info is None else [d for name in info.names_closure for d in info.name2fixturedefs.get(name, ())]
+        if any(d.scope in ("module", "session", "package") for d in defs) and "xdist_group" not in item.keywords:
+            item.add_marker(pytest.mark.xdist_group(item.module.__name__))
+    items.sort(key=lambda item: 0 if item.get_closest_marker("ros") else 1)  # stable: order kept within each
+
+
 @pytest.hookimpl(hookwrapper=True)
 def pytest_make_collect_report(collector):
     """Without ROS, a test module that imports ROS at its top is a ROS module: left out, said so."""

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The whole suite, as `./rig test` (and CI) runs it, inside the built environment:
 #   1. everything but the real-time tests, on WORKERS pytest-xdist workers (each its own ROS
-#      domain: tests/support/domains.py), a module's tests on one worker (--dist loadscope:
-#      a module's shared bring-up runs once);
+#      domain: tests/support/domains.py), test by test, but a module whose tests share a
+#      bring-up on one worker (--dist loadgroup; the groups: tests/conftest.py);
 #   2. the real-time tests alone, one at a time (their verdicts count deadline misses, which a
 #      second worker beside them would cause);
 #   3. the 20 slowest tests of both, from their JUnit reports (kept in ros2_ws/log/tests/).
@@ -12,7 +12,7 @@ workers="${1:-2}"
 out="ros2_ws/log/tests"
 mkdir -p "$out"
 t0=$SECONDS
-python -m pytest -n "$workers" --dist loadscope -m "not realtime" --junitxml="$out/parallel.xml" -o junit_family=xunit1
+python -m pytest -n "$workers" --dist loadgroup -m "not realtime" --junitxml="$out/parallel.xml" -o junit_family=xunit1
 first=$?
 t1=$SECONDS
 python -m pytest -m realtime --junitxml="$out/realtime.xml" -o junit_family=xunit1

@@ -50,6 +50,11 @@ def test_damper_curve_is_the_two_slope_race_damper() -> None:
             fd = -(3000 * -vd if -vd <= 0.1 else 3000 * 0.1 + 1000 * (-vd - 0.1))
         assert curves.force_N(np.array([v_wheel]))[0] == pytest.approx(mr * fd, rel=1e-12)
     assert curves.linear_Nspm[0] == pytest.approx(mr**2 * 2500.0)
+    # What the nonlinear car holds, its inner loop's form, is this curve minus its linearisation.
+    for v_wheel in (0.02, 0.2, -0.05, -0.3, 0.0, 0.0625, -0.125):
+        held = curves.deviation_N(np.array([v_wheel]))[0]
+        assert held == pytest.approx(curves.force_N(np.array([v_wheel]))[0] - curves.linear_Nspm[0] * v_wheel,
+                                     rel=1e-12, abs=1e-12)
 
 
 def test_nonlinear_car_without_nonlinearities_is_the_linear_plant(race: VehicleConfig) -> None:

@@ -21,6 +21,7 @@ difference as a held force (``deviation_N``).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -77,9 +78,26 @@ class DamperCurves:
         return np.where(v >= 0.0, bump, -reb)
 
     def deviation_N(self, compression_vel_mps: ArrayLike) -> NDArray[np.float64]:
-        """Curve minus the linearisation: the force the nonlinear simulator holds."""
+        """Curve minus the linearisation: the force the nonlinear simulator holds.
+
+        ``force_N - linear_Nspm v`` rewritten for the simulator's inner loop (one call per
+        sub-step): per direction, (low - linear) v plus the high-speed slope change beyond
+        the knee, (high - low)(|v| - knee)+ sign(v). Equal to rounding (tested)."""
         v = np.asarray(compression_vel_mps, float)
-        return self.force_N(v) - self.linear_Nspm * v
+        low_minus_lin, high_minus_low, knee = self._pieces
+        bump = v >= 0.0
+        i = bump.astype(np.intp)
+        rows = np.arange(v.shape[-1])
+        past = np.maximum(np.abs(v) - knee[i, rows], 0.0)
+        return low_minus_lin[i, rows] * v + high_minus_low[i, rows] * np.where(bump, past, -past)
+
+    @cached_property
+    def _pieces(self) -> tuple[NDArray[np.float64], ...]:
+        """(low - linear, high - low, knee), each (2, n_corners): row 0 rebound, row 1 bump."""
+        lin = self.linear_Nspm
+        return (np.stack([self.rebound_low_Nspm - lin, self.bump_low_Nspm - lin]),
+                np.stack([self.rebound_high_Nspm - self.rebound_low_Nspm, self.bump_high_Nspm - self.bump_low_Nspm]),
+                np.stack([self.rebound_knee_mps, self.bump_knee_mps]))
 
 
 def bump_stop_force_N(compression_m: ArrayLike, gap_m: ArrayLike, rate_Npm: ArrayLike) -> NDArray[np.float64]:

@@ -126,7 +126,12 @@ class NonlinearCar:
         self._c, self._d = np.asarray(sysc.C, float), np.asarray(sysc.D, float)
         nc, nl = config.n_corners, len(config.loader_names)
         self._nc, self._nl = nc, nl
-        self._s, self._un = suspension_matrix(config), unsprung_matrix(config)
+        # One product gives what the corner forces need: compression, its rate, wheel heave and rate.
+        s, un = suspension_matrix(config), unsprung_matrix(config)
+        self._rows = np.block([[s, 0 * s], [0 * s, s], [un, 0 * un], [0 * un, un]])   # on x = [q, q']
+        self._damper = config.dampers if "damper_curves" in config.nonlinear else None
+        self._stops = "bump_stops" in config.nonlinear
+        self._lift_off = "tire_lift_off" in config.nonlinear
         self._x = np.zeros(self._ad.shape[0])
         self._u = np.zeros(self._bd.shape[1])
         self.static_tire_load_N = self._lin.static_tire_load_N
@@ -150,23 +155,21 @@ class NonlinearCar:
         self._u[:] = 0.0
         self._write_outputs()
 
-    def _corner_forces(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        cfg, nc, n = self.config, self._nc, self.config.n_dof
-        q, v = x[:n], x[n:2 * n]
-        s, sd = self._s @ q, self._s @ v
-        susp = np.zeros(nc)
-        if "damper_curves" in cfg.nonlinear:
-            susp += cfg.dampers.deviation_N(sd)
-        if "bump_stops" in cfg.nonlinear:
+    def _corner_forces(self, x: NDArray[np.float64], out: NDArray[np.float64]) -> None:
+        """The held forces at state ``x`` into ``out`` = [suspension (n_c), tyre (n_c)] [N]."""
+        cfg, nc = self.config, self._nc
+        s, sd, zu, zud = (self._rows @ x).reshape(4, nc)
+        susp, tyre = out[:nc], out[nc:]
+        susp[:] = 0.0 if self._damper is None else self._damper.deviation_N(sd)
+        if self._stops:
             susp += bump_stop_force_N(s, cfg.bump_stop_gap_m, cfg.bump_stop_rate_Npm)
-        tyre = np.zeros(nc)
-        if "tire_lift_off" in cfg.nonlinear:
+        if self._lift_off:
             road, road_vel = self._u[:nc], self._u[nc + self._nl:2 * nc + self._nl]
-            zu, zud = self._un @ q, self._un @ v
             total = (self.static_tire_load_N + cfg.tire_stiffness_Npm * (road - zu)
                      + cfg.tire_damping_Nspm * (road_vel - zud))
-            tyre = lift_off_correction_N(total)
-        return np.concatenate([susp, tyre])
+            tyre[:] = lift_off_correction_N(total)
+        else:
+            tyre[:] = 0.0
 
     def step(self, road_m: ArrayLike, loader_force_change_N: ArrayLike,
              road_vel_mps: ArrayLike | None = None) -> CarState:
@@ -174,9 +177,9 @@ class NonlinearCar:
         u = self._u
         u[:nc], u[nc:nc + nl] = road_m, loader_force_change_N
         u[nc + nl:2 * nc + nl] = 0.0 if road_vel_mps is None else road_vel_mps
-        x = self._x
+        x, held = self._x, u[2 * nc + nl:]
         for _ in range(self.substeps):
-            u[2 * nc + nl:] = self._corner_forces(x)
+            self._corner_forces(x, held)
             x = self._ad @ x + self._bd @ u
         self._x = x
         self.last_corner_forces_N = u[2 * nc + nl:].copy()
