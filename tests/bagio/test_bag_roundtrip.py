@@ -182,3 +182,31 @@ def test_bag_recorded_with_another_message_version_decodes_with_its_own_definiti
     assert arr["gain"].tolist() == [0.5 * k for k in range(20)]
     assert arr["displacement_m"].tolist() == [-1.0 * k for k in range(20)]
     assert "velocity_mps" not in arr.dtype.names
+
+
+@pytest.mark.parametrize("msgtype", ["aero_rig_msgs/msg/PostState", "aero_rig_msgs/msg/CornerState",
+                                     "aero_rig_msgs/msg/AeroLoad", "aero_rig_msgs/msg/ChassisState",
+                                     "rosgraph_msgs/msg/Clock"])
+def test_rows_encode_to_rosbags_bytes_and_decode_back(msgtype):
+    """``bagio.encode``: a batch of rows is, message by message, rosbags' serialize_cdr of the same
+    message (empty frame_id, as the nodes send it), and the bag decoder reads the rows back."""
+    import numpy as np
+
+    from aero_rig_nodes.bagio import rig_typestore
+    from aero_rig_nodes.bagio.encode import encode_rows
+    from aero_rig_nodes.bagio.layout import make_decoder
+
+    from .bagdata import random_message
+
+    store, rng = rig_typestore(), np.random.default_rng(5)
+    msgs = [random_message(store, msgtype, rng, k) for k in range(40)]
+    for msg in msgs:
+        if hasattr(msg, "header"):
+            msg.header.frame_id = ""
+    want = [bytes(store.serialize_cdr(m, msgtype)) for m in msgs]
+    dec = make_decoder(store, msgtype)
+    buf = np.frombuffer(b"".join(want), np.uint8)
+    lens = np.array([len(w) for w in want])
+    rows = dec.decode(buf, np.concatenate([[0], np.cumsum(lens)[:-1]]), lens, np.zeros(len(want), np.int64))
+    got = encode_rows(store, msgtype, rows)
+    assert got == want

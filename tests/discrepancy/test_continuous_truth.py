@@ -20,7 +20,7 @@ from .continuous_truth import (CATALOGUE, EFFECTS, LIBRARY_ANALOGUE, NOISE, Cont
                                continuous_record, expected_verdict, flat_road, library_equivalent, simulate,
                                sine_road)
 
-pytestmark = [pytest.mark.timeout(300)]
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(300)]
 
 RIG = RigParams.paper()
 QC, WING = RIG.quarter_car, RIG.wing

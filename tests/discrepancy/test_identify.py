@@ -16,6 +16,8 @@ from aero_rig_nodes.physics import RigParams
 
 from .truth import flexible_sensor_mount, maxwell_damper, truth_record
 
+pytestmark = pytest.mark.slow
+
 RIG = RigParams.paper()
 
 

@@ -28,7 +28,7 @@ from aero_rig_nodes.physics.effects import REGISTRY
 
 from .continuous_truth import CATALOGUE, NO_EFFECT, UNEXPLAINED, library_equivalent
 
-pytestmark = pytest.mark.timeout(300)
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(300)]
 RIG = RigParams.paper()
 SHORT_S = 10.0  # a single effect shows in 10 s (the refinement fits 8 s of it at most)
 PAIR_S = 14.0   # two effects and the out-of-library ones: a little more

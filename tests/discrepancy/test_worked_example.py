@@ -27,7 +27,7 @@ from aero_rig_nodes.cli.discrepancy import EXAMPLE_EFFECTS, EXAMPLE_NOISE, main,
 from aero_rig_nodes.physics import RigParams, added_mass_kg, quarter_car_ss
 from aero_rig_nodes.physics.effects import load_model
 
-pytestmark = pytest.mark.timeout(180)
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(180)]
 
 TRUTH_GROUND_EFFECT_NPM = 600.0
 TRUTH_BUMP_GAP_M, TRUTH_BUMP_STIFFNESS_NPM = 0.006, 20000.0

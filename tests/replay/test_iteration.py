@@ -23,6 +23,8 @@ from aero_rig_nodes.physics.vehicle.track import TrackLap
 
 from replay.fakes import CHANNELS, LtiRig, lti_record
 
+pytestmark = pytest.mark.slow
+
 EXACT = ReplaySettings(first_level=1.0, gain=1.0, tolerance=0.025, id_band_hz=(0.3, 45.0), band_hz=(0.5, 40.0),
                        relative=1e-3)
 

@@ -21,7 +21,7 @@ from aero_rig_nodes.analysis.replay.report import write_replay_report
 from aero_rig_nodes.physics.vehicle import CarParams
 from aero_rig_nodes.physics.vehicle.track import TrackLap, simulate_track
 
-pytestmark = pytest.mark.timeout(400)
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(400)]
 
 
 def test_a_generated_record_converges_within_3_percent_in_six_runs(tmp_path):

@@ -23,7 +23,7 @@ from support.procs import wait_for
 
 from .common import small_grid
 
-pytestmark = pytest.mark.timeout(300)
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(300)]
 DASK = str(Path(sys.executable).with_name("dask"))
 
 

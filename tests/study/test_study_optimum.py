@@ -25,7 +25,7 @@ from aero_rig_nodes.physics.rigtest import TestSpec, post_channels
 
 from .common import small_grid
 
-pytestmark = pytest.mark.timeout(300)
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(300)]
 
 
 def test_a_grid_case_is_the_core_simulation_of_that_setup():

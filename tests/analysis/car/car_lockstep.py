@@ -14,7 +14,8 @@ The node graph is not written yet; this is what it will record (msg/*.msg), tick
 Every stamp is t_k = k dt; the record time (log_time_ns) a little later, as a logger's. The
 loop is the reference ``run_car_loop`` written out so every loader field is kept (a test
 checks they agree). ``write_car_bag`` writes the same arrays into a real rosbag2 MCAP bag
-with the run summary and the params YAML in its metadata, as the bring-up's recorder will.
+with the run summary and the params YAML in its metadata, as the bring-up's recorder will
+(the messages' CDR from ``bagio.encode``, with the nodes' empty frame_id).
 """
 from __future__ import annotations
 
@@ -23,13 +24,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from aero_rig_nodes.physics.vehicle import CarParams, DiscreteCar, LoaderModel, VehicleConfig
+from aero_rig_nodes.physics.vehicle.geometry import BODY_ACC, BODY_DOF, BODY_VEL
+from aero_rig_nodes.physics.vehicle.loader import LoaderLoad
+from aero_rig_nodes.physics.vehicle.statespace import output_labels
 
 NS = 1_000_000_000
 T0_NS = 7_000_000_000
 HEADER = [("log_time_ns", "i8"), ("stamp_ns", "i8"), ("seq", "u8"), ("run_id", "u4")]
-CHASSIS = HEADER + [(n, "f8") for n in (
-    "heave_m", "pitch_rad", "roll_rad", "heave_vel_mps", "pitch_rate_radps", "roll_rate_radps", "heave_acc_mps2",
-    "pitch_acc_radps2", "roll_acc_radps2", "front_ride_height_m", "rear_ride_height_m")]
+CHASSIS_FIELDS = ("heave_m", "pitch_rad", "roll_rad", "heave_vel_mps", "pitch_rate_radps", "roll_rate_radps",
+                  "heave_acc_mps2", "pitch_acc_radps2", "roll_acc_radps2")
+CHASSIS = HEADER + [(n, "f8") for n in CHASSIS_FIELDS + ("front_ride_height_m", "rear_ride_height_m")]
 CORNER_FIELDS = ("road_disp_m", "sprung_disp_m", "sprung_vel_mps", "sprung_acc_mps2", "unsprung_disp_m",
                  "unsprung_vel_mps", "unsprung_acc_mps2", "suspension_compression_m", "tire_compression_m",
                  "tire_load_change_n", "tire_load_n", "aero_force_applied_n")
@@ -72,37 +76,32 @@ def lockstep_run(config: VehicleConfig, road_m: np.ndarray, dt_s: float, *, road
     """Step the plant and the three loaders (none for ``aero_model`` none) as the lockstep graph does.
 
     The car is ``config.with_aero(aero_model)``, as every node builds it (nodes/vehicle_params.py).
+    The tick loop keeps the streaming objects' values (the car's outputs, the loaders' parts);
+    the topics' arrays are filled from them column by column afterwards.
     """
     road = np.asarray(road_m, float)
     n = road.shape[0]
     rvel = np.zeros_like(road) if road_vel_mps is None else np.asarray(road_vel_mps, float)
     rig_config = config.with_aero(aero_model)
-    loaders = aero_model != "none"
     plant = DiscreteCar(rig_config, dt_s)
-    models = [LoaderModel(j, rig_config, dt_s) for j in range(3)] if loaders else []
+    models = [LoaderModel(j, rig_config, dt_s) for j in range(3)] if aero_model != "none" else []
     speed = np.full(n + 1, config.air_speed_mps) if speed_mps is None else np.asarray(speed_mps, float)
-    chassis, corner = np.zeros(n + 1, CHASSIS), np.zeros((n + 1, 4), CORNER)
-    aero, post = np.zeros((n + 1, 3), AERO), np.zeros((n, 4), POST)
-    trim_rh = config.trim_ride_height_m
+    car = np.empty((n + 1, plant.output_vector.size + 4))       # the car at t_k, then its total tyre loads
+    loads = np.empty((n + 1, len(models), len(LoaderLoad._fields)))
+    applied = np.zeros(3)
     for k in range(n + 1):
         state = plant.current
-        _chassis_row(chassis[k], state, trim_rh)
-        _corner_rows(corner[k], state, road[k - 1] if k else np.zeros(4))
-        applied = np.zeros(3)
+        car[k, :-4], car[k, -4:] = plant.output_vector, state.tire_load_N
         for j, ld in enumerate(models):
-            load = ld.step_state(state, float(speed[k]))
-            applied[j] = load.applied_change_N
-            _aero_row(aero[k, j], load, float(speed[k]))
+            loads[k, j] = ld.step_state(state, float(speed[k]))
+            applied[j] = loads[k, j, -1]                           # applied_change_N
         if k < n:
-            held = hold_from is not None and k >= hold_from
-            for c in range(4):
-                post[k, c]["corner"], post[k, c]["mode"] = c, int(held)
-                post[k, c]["displacement_m"], post[k, c]["velocity_mps"] = road[k, c], rvel[k, c]
-                post[k, c]["command_m"] = road[k, c]
             plant.step(road[k], applied, rvel[k])
-    arrays = {"/chassis_state": chassis, "/corner_state": corner.reshape(-1), "/post_state": post.reshape(-1)}
-    if loaders:
-        arrays["/aero_load"] = aero.reshape(-1)
+    arrays = {"/chassis_state": _chassis_rows(car, rig_config, config.trim_ride_height_m),
+              "/corner_state": _corner_rows(car, rig_config, road).reshape(-1),
+              "/post_state": _post_rows(road, rvel, hold_from).reshape(-1)}
+    if models:
+        arrays["/aero_load"] = _aero_rows(loads, speed).reshape(-1)
     for topic, arr in arrays.items():
         ticks = np.arange(arr.size) // (arr.size // (n + (0 if topic == "/post_state" else 1)))
         arr["seq"], arr["stamp_ns"] = ticks, T0_NS + ticks * int(round(dt_s * NS))
@@ -110,32 +109,51 @@ def lockstep_run(config: VehicleConfig, road_m: np.ndarray, dt_s: float, *, road
     return Run(arrays, road, rvel, dt_s, config, aero_model)
 
 
-def _chassis_row(row, state, trim_rh) -> None:
-    names = ("heave_m", "pitch_rad", "roll_rad")
-    for i, name in enumerate(names):
-        row[name] = state.chassis_disp[i]
-    for i, name in enumerate(("heave_vel_mps", "pitch_rate_radps", "roll_rate_radps")):
-        row[name] = state.chassis_vel[i]
-    for i, name in enumerate(("heave_acc_mps2", "pitch_acc_radps2", "roll_acc_radps2")):
-        row[name] = state.chassis_acc[i]
-    row["front_ride_height_m"] = trim_rh[0] + state.ride_height_change_m[0]
-    row["rear_ride_height_m"] = trim_rh[1] + state.ride_height_change_m[1]
+def _columns(config: VehicleConfig) -> dict[str, int]:
+    return {label: i for i, label in enumerate(output_labels(config))}
 
 
-def _corner_rows(rows, state, road_held) -> None:
-    for c in range(4):
-        rows[c]["corner"], rows[c]["road_disp_m"] = c, road_held[c]
-        for field, name in STATE_FROM_CAR.items():
-            rows[c][field] = getattr(state, name)[c]
+def _chassis_rows(car: np.ndarray, config: VehicleConfig, trim_rh: np.ndarray) -> np.ndarray:
+    col, out = _columns(config), np.zeros(car.shape[0], CHASSIS)
+    for field, label in zip(CHASSIS_FIELDS, BODY_DOF + BODY_VEL + BODY_ACC):
+        out[field] = car[:, col[label]]
+    for a, axle in enumerate(config.axle_names):
+        out[f"{axle}_ride_height_m"] = trim_rh[a] + car[:, col[f"ride_height_change_m[{axle}]"]]
+    return out
 
 
-def _aero_row(row, load, speed: float) -> None:
-    row["loader"] = load.loader
-    row["steady_force_n"], row["circulatory_force_n"] = load.steady_N, load.circulatory_N
-    row["added_mass_force_n"], row["unsteady_velocity_force_n"] = load.added_mass_N, load.unsteady_velocity_N
-    row["inertial_force_n"], row["demand_force_n"] = load.inertial_N, load.demand_N
-    row["delivered_force_n"], row["force_error_n"] = load.delivered_N, load.force_error_N
-    row["total_force_n"], row["air_speed_mps"] = load.delivered_N + load.added_mass_N, speed
+def _corner_rows(car: np.ndarray, config: VehicleConfig, road: np.ndarray) -> np.ndarray:
+    """(n + 1, 4): CornerState k per corner; the road held over the tick that ended at t_k."""
+    col, out = _columns(config), np.zeros((car.shape[0], 4), CORNER)
+    out["corner"] = np.arange(4)
+    out["road_disp_m"][1:] = road
+    for c, name in enumerate(config.corner_names):
+        for field, quantity in STATE_FROM_CAR.items():
+            out[field][:, c] = car[:, -4 + c] if field == "tire_load_n" else car[:, col[f"{quantity}[{name}]"]]
+    return out
+
+
+def _post_rows(road: np.ndarray, rvel: np.ndarray, hold_from: int | None) -> np.ndarray:
+    out = np.zeros(road.shape, POST)
+    out["corner"] = np.arange(4)
+    out["mode"] = (np.arange(road.shape[0]) >= hold_from)[:, None] if hold_from is not None else 0
+    out["displacement_m"], out["velocity_mps"], out["command_m"] = road, rvel, road
+    return out
+
+
+def _aero_rows(loads: np.ndarray, speed: np.ndarray) -> np.ndarray:
+    """(n + 1, 3): AeroLoad k per loader from the loaders' parts (``LoaderLoad`` fields)."""
+    part = {name: loads[..., i] for i, name in enumerate(LoaderLoad._fields)}
+    out = np.zeros(loads.shape[:2], AERO)
+    out["loader"] = part["loader"]
+    for field, name in (("steady_force_n", "steady_N"), ("circulatory_force_n", "circulatory_N"),
+                        ("added_mass_force_n", "added_mass_N"), ("unsteady_velocity_force_n", "unsteady_velocity_N"),
+                        ("inertial_force_n", "inertial_N"), ("demand_force_n", "demand_N"),
+                        ("delivered_force_n", "delivered_N"), ("force_error_n", "force_error_N")):
+        out[field] = part[name]
+    out["total_force_n"] = part["delivered_N"] + part["added_mass_N"]
+    out["air_speed_mps"] = speed[:, None]
+    return out
 
 
 # ---- drives ------------------------------------------------------------------------------------------
@@ -169,10 +187,10 @@ def write_car_bag(path, run: Run, *, params: CarParams | None = None, summary: s
                   chunk_size_bytes: int = 256 * 1024, drop: tuple[str, int] | None = None) -> None:
     """The run as the logger records it (rosbag2 MCAP via bagio), with its run summary and params."""
     from aero_rig_nodes.bagio import BagWriter, rig_typestore
+    from aero_rig_nodes.bagio.encode import encode_rows
     from aero_rig_nodes.run import SUMMARY_KEY, RunSummary, decide
 
     store = rig_typestore()
-    T = store.types
     topics = {t: TYPES[t] for t in run.arrays}
     n = run.road_m.shape[0]
     with BagWriter(path, topics=topics, chunk_size_bytes=chunk_size_bytes, compression="zstd") as bag:
@@ -189,16 +207,9 @@ def write_car_bag(path, run: Run, *, params: CarParams | None = None, summary: s
             with tempfile.TemporaryDirectory() as tmp:
                 params.to_yaml(Path(tmp) / "p.yaml")
                 bag.set_custom_data("aero_rig.params", (Path(tmp) / "p.yaml").read_text())
+        raw = {t: encode_rows(store, TYPES[t], a) for t, a in run.arrays.items()}   # as the nodes send them
         rows = sorted(((int(a["log_time_ns"][i]), t, i) for t, a in run.arrays.items() for i in range(len(a))))
         for log_ns, topic, i in rows:
             if drop is not None and (topic, i) == drop:
                 continue
-            bag.write(topic, log_ns, _message(T, TYPES[topic], run.arrays[topic][i]))
-
-
-def _message(T, msgtype: str, row):
-    ns = int(row["stamp_ns"])
-    header = T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=ns // NS, nanosec=ns % NS),
-                                      frame_id="base_link")
-    kwargs = {name: (row[name].item()) for name in row.dtype.names if name not in ("log_time_ns", "stamp_ns")}
-    return T[msgtype](header=header, **kwargs)
+            bag.write_raw(topic, log_ns, raw[topic][i])

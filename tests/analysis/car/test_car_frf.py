@@ -27,7 +27,7 @@ from aero_rig_nodes.physics.vehicle import (CarParams, VehicleConfig, car_ss, fr
 
 from analysis.car.car_runs import DT_S, MODE_SIGNS, model_of, random_run, record_of, sweep_run
 
-pytestmark = pytest.mark.ros
+pytestmark = pytest.mark.slow  # ROS-free; long for the quick loop
 
 F4, PAPER = "f4_single_seater", "paper_corners"
 MAX_DB, MAX_DEG, MIN_COHERENCE = 0.15, 1.0, 0.99

@@ -19,7 +19,7 @@ from aero_rig_nodes.run import Incident, RunSummary, decide
 from analysis.car.car_lockstep import config_of, lockstep_run, log_sweep, mode_drive, write_car_bag
 from analysis.car.car_runs import MODE_SIGNS
 
-pytestmark = pytest.mark.ros
+pytestmark = pytest.mark.slow  # ROS-free; long for the quick loop
 
 DT = 1e-3
 F4 = "f4_single_seater"

@@ -21,7 +21,7 @@ from aero_rig_nodes.physics.vehicle import DiscreteCar, LoaderModel, car_loop_ss
 from analysis.car.car_lockstep import config_of, lockstep_run, log_sweep, mode_drive
 from analysis.car.car_runs import DT_S, record_of
 
-pytestmark = pytest.mark.ros
+pytestmark = pytest.mark.slow  # ROS-free; long for the quick loop
 
 CAR = "f4_single_seater"
 SEQUENCE = ("heave", "pitch", "roll")

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import pytest
+
 from aero_rig_nodes.cli.physics_report import main
+
+pytestmark = pytest.mark.slow
 
 
 def test_full_car_section(tmp_path, capsys) -> None:
