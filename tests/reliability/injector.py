@@ -37,7 +37,9 @@ def main(kind: str) -> int:
     if not seen:
         return 1
     run_id = seen[-1].run_id
-    time.sleep(0.3)  # started with the rig, its readers matched during the start; a last margin
+    target = {"chassis_seq": progress, "post_corner": post, "post_seq": post, "air_speed": speed}[kind]
+    _wait_matched(node, target, end)
+    time.sleep(0.3)  # the readers' side of the match settles a little after the writer's
     for _ in range(5):
         if kind == "chassis_seq":     # a plant tick no plant can have reached
             progress.publish(ChassisState(seq=10**12, run_id=run_id))
@@ -53,6 +55,20 @@ def main(kind: str) -> int:
     node.destroy_node()
     rclpy.shutdown()
     return 0
+
+
+def _wait_matched(node, publisher, end: float) -> None:
+    """Spin until the publisher is matched with every reader of its topic the graph shows.
+
+    On a loaded machine discovery can lag the rig's start by seconds: a stray sent before
+    the plant has matched this writer never reaches it, and the row would test nothing.
+    """
+    topic = publisher.topic_name
+    while time.monotonic() < end:
+        readers = node.count_subscribers(topic)
+        if readers and publisher.get_subscription_count() >= readers:
+            return
+        rclpy.spin_once(node, timeout_sec=0.05)
 
 
 def _wait_for_tick(node, seen: list, tick: int, timeout_s: float = 120.0) -> int:

@@ -26,7 +26,7 @@ def test_param_set_during_a_realtime_run_is_taken_and_recorded(tmp_path):
     group = ProcessGroup()
     try:
         rig = group.start(["ros2", "run", "aero_rig_nodes", "bringup", "--timing", "realtime", "--bag", str(bag),
-                           "--test", "heave sine amplitude_m=0.002 frequency_hz=2 duration_s=25"], env=env)
+                           "--test", "heave sine amplitude_m=0.002 frequency_hz=2 duration_s=14"], env=env)
         assert wait_for(lambda: {"/quarter_car_plant", "/aero_load"} <= set(ros2("node", "list").stdout.split()),
                         90)
         damper = ros2("param", "set", "/quarter_car_plant", "quarter_car.suspension_damping_Nspm", "2400")
