@@ -35,6 +35,7 @@ def fix_cmake_exports(venv: Path) -> int:
         new = WHEEL_PYTHON.sub(sysconfig.get_paths()["include"], text)
         new = WHEEL_NUMPY.sub(numpy.get_include(), new)
         if new != text:
+            path.unlink()  # a new file: one hard-linked from an installer's cache keeps its text
             path.write_text(new)
             count += 1
     return count
