@@ -14,6 +14,8 @@ from pathlib import Path
 
 import pytest
 
+from support.imports import cycles, import_graph
+
 PKG = Path(__file__).resolve().parents[1] / "src" / "aero_rig_nodes" / "aero_rig_nodes"
 ROS = ("rclpy", "rosbags", "rosidl", "aero_rig_msgs")
 # package -> (top-level modules it must not import, own subpackages it must not import, a name to touch)
@@ -71,3 +73,31 @@ def test_a_rig_node_starts_without_the_analysis_libraries(node: str, rig: str, t
             "node.destroy_node(); rclpy.shutdown(); print(bad); sys.exit(1 if bad else 0)")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stdout + done.stderr
+
+
+def test_no_module_imports_itself_round_a_circle() -> None:
+    """No circle of imports anywhere in the package (function-level imports included): each
+    room can be read, tested and moved without the rooms that use it."""
+    graph = import_graph(PKG)
+    assert len(graph) > 100 and sum(map(len, graph.values())) > 300  # the graph was read, not empty
+    assert cycles(graph) == []
+
+
+def test_the_circle_finder_finds_a_circle() -> None:
+    graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
+    assert cycles(graph) == [["a", "b", "c"]]
+
+
+# The package's rooms, top floor first: a module imports only from rooms below its own
+# (or from its own room). Two rooms on one floor do not import each other.
+FLOORS = {"cli": 4, "nodes": 3, "analysis": 2, "bagio": 2, "physics": 1, "run": 1}
+
+
+def test_imports_run_down_the_floors_only() -> None:
+    graph = import_graph(PKG)
+    rooms = {m.split(".")[1] for m in graph if m.count(".")}
+    assert rooms - {"__init__"} <= set(FLOORS) | {"__init__"}, f"a room without a floor: {rooms - set(FLOORS)}"
+    up = [(a, b) for a, targets in graph.items() for b in targets
+          if a.count(".") and b.count(".") and a.split(".")[1] != b.split(".")[1]
+          and FLOORS[b.split(".")[1]] >= FLOORS[a.split(".")[1]]]
+    assert up == []

@@ -11,7 +11,7 @@ References, and why they are the right ones:
 * The plant is the exact ZOH discretisation of the quarter car and the road it holds
   over [t_k, t_k+1) is PostState k, stamped t_k. Against the continuous F1/F2 of the
   physics core the recorded response is therefore F(jw) e^{-jw dt/2} sinc(f dt)
-  (+ aliasing), and with the wing also the one-tick aero loop delay. The issue's
+  (+ aliasing), and with the wing also the one-tick aero loop delay. The required
   0.02 dB / 0.06 deg (the README's 0.013 dB / 0.04 deg with a margin) is checked
   against the continuous F1/F2 with the half-tick delay;
   without it the phase is 5.4 deg off at 30 Hz (checked too: the delay is needed,

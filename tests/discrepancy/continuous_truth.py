@@ -73,8 +73,8 @@ __all__ = ["NOISE", "EFFECTS", "LIBRARY_ANALOGUE", "expected_verdict", "JONES_A"
            "chirp_road", "sine_road", "flat_road", "band_limited_force", "ContinuousQuarterCar", "simulate", "continuous_record", "Case", "CATALOGUE",
            "library_equivalent", "describe_effects", "theodorsen_jones_low_k"]
 
-# Default white sensor noise (1 sigma, SI). Positions 5-50 um, tyre 1-3 N, aero 0.3-0.5 N are the
-# brief's ranges; the accelerometer's is a choice (a good MEMS/ICP channel, 0.02 m/s^2 broadband).
+# Default white sensor noise (1 sigma, SI). Positions 5-50 um, tyre 1-3 N, aero 0.3-0.5 N are a rig
+# DAQ's usual ranges; the accelerometer's is a choice (a good MEMS/ICP channel, 0.02 m/s^2 broadband).
 NOISE = {"sprung_m": 50e-6, "unsprung_m": 50e-6, "tire_force_N": 3.0, "aero_force_N": 0.5,
          "sprung_acc_mps2": 0.02, "road_m": 0.0, "actuator_force_N": 0.0}
 
@@ -586,7 +586,7 @@ CATALOGUE: dict[str, Case] = {
                                  _fs("tire_stiffness_error")),
     "tire_damping": Case({"tire_damping": _E["tire_damping"]}, {}, _fs("tire_damping")),
     "cubic_spring": Case({"cubic_spring": _E["cubic_spring"]}, {}, _fs("progressive_spring"),
-                         "out of the library in the brief; progressive_spring since"),
+                         "first outside the library; progressive_spring since"),
     "lift_coefficient_error": Case({"lift_coefficient_error": _E["lift_coefficient_error"]}, {},
                                    _fs("downforce_error"),
                                    "static only (sag, mean aero and tyre force); downforce_error since"),

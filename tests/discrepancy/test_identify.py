@@ -6,7 +6,6 @@ effect present only in the truth simulator. Tolerances stated per test.
 """
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from aero_rig_nodes.analysis.discrepancy import identify

@@ -7,7 +7,7 @@ per kind of record:
 
 * nominal (1 kHz, 500 Hz, low noise at 500 Hz, a known actuator force): no significant effect;
 * each library effect alone: that effect alone, every fitted force/stiffness/mass the truth
-  inside its 99 % interval, and the issue's accuracy where it names one (ride-height aero
+  inside its 99 % interval, and the required accuracy where the rig states one (ride-height aero
   stiffness within 10 % in either reference, dry friction within 15 %);
 * two effects: both, nothing else;
 * an effect outside the library (a sensor bracket mode): unexplained residual, nothing named;
@@ -62,7 +62,7 @@ def test_a_nominal_record_is_no_significant_effect(name):
 SINGLES = ["ground_effect_chassis", "ground_effect_road", "damper_friction_sharp", "frame_friction",
            "bump_stop", "damper_asymmetry", "spring_error", "damper_error", "unsprung_mass_error",
            "tire_stiffness_error", "tire_damping", "cubic_spring", "lift_coefficient_error"]
-# The accuracy, relative, on the parameter that carries the effect.
+# The required accuracy (docs/discrepancy.md), relative, on the parameter that carries the effect.
 ACCURACY = {("ground_effect", "aero_stiffness_Npm"): 0.10, ("ground_effect_road", "aero_stiffness_Npm"): 0.10,
             ("coulomb_friction", "friction_force_N"): 0.15, ("guide_friction", "sprung_friction_N"): 0.15}
 

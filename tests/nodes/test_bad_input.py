@@ -13,7 +13,7 @@ from rclpy.parameter import Parameter
 from aero_rig_nodes.nodes.aero_load import AeroLoader
 from aero_rig_nodes.nodes.graph import make_executor, overrides
 from aero_rig_nodes.nodes.car_plant import CarPlant
-from aero_rig_nodes.physics import DiscreteAeroFilter, DiscreteQuarterCar, ParameterError, RigParams
+from aero_rig_nodes.physics import DiscreteAeroFilter, DiscreteQuarterCar, RigParams
 
 from support.rig import IDEAL_POST
 

@@ -131,7 +131,6 @@ def _free_port() -> int:
 
 def test_bringup_live_serves_the_run_to_a_viewer():
     """`bringup --live PORT`: the bridge is one of the run's processes; a viewer sees its ticks."""
-    import subprocess
     import time
 
     from support.procs import ProcessGroup

@@ -42,9 +42,11 @@ def _nominal(rig):
     return DiscreteQuarterCar.from_params(rig, DT), DiscreteAeroFilter.from_params(rig.wing, DT)
 
 
-# The ISO 8608 class C road at 20 m/s over the standard band (0.011-2.83 cycle/m).
+# The ISO 8608 class C road at 20 m/s over the standard band (0.011-2.83 cycle/m), 10 s: one
+# effect shows in 10 s (the independent records' single-effect length; the refinement fits
+# 8 s of a record at most, ``identify.refine``), so a longer record adds only run time.
 ROAD_POST = ["test.signal:=random", "test.road_class:=C", "test.speed_mps:=20.0", "test.band_hz:=[0.22,56.6]",
-             "test.duration_s:=20.0", "test.seed:=4", *(f"{k}:={v}" for k, v in IDEAL_POST.items())]
+             "test.duration_s:=10.0", "test.seed:=4", *(f"{k}:={v}" for k, v in IDEAL_POST.items())]
 
 
 def _record_bag(bag, plant=()):

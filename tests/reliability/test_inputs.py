@@ -8,7 +8,6 @@ import rclpy
 from aero_rig_msgs.msg import ChassisState, PostState
 from std_msgs.msg import Float64
 
-from aero_rig_nodes.analysis import MeasuredRecord, write_csv
 from aero_rig_nodes.cli import discrepancy, rig_report
 
 from support.rig import IDEAL_POST

@@ -10,7 +10,7 @@ import pytest
 
 from aero_rig_nodes.bagio import read_run_summary
 
-from support.rig import private_domain_env, run_bringup
+from support.rig import run_bringup
 
 from .rig_run import RigRun, alive
 

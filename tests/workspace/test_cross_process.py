@@ -43,7 +43,7 @@ def test_post_state_published_by_another_process_arrives_intact(procs, ros_conte
 
 
 def test_ros2_run_node_seen_and_echoed_by_other_processes(procs):
-    """The issue's acceptance: `ros2 run` in one shell, `ros2 topic list/echo` in another."""
+    """What a user does: `ros2 run` in one shell, `ros2 topic list/echo` in another."""
     post = procs.start(["ros2", "run", "aero_rig_nodes", "road_post",
                         "--ros-args", "-p", "use_sim_time:=false"])
     topic = _topic("echo")

@@ -62,8 +62,12 @@
       aero:
         air_speed_mps: 50.0            # assumed trim speed (180 km/h)
         air_density_kgpm3: 1.225       # ISA sea level
-        trim_front_ride_height_m: 0.020  # assumed: the [FR20] static 25 mm less the squat at 50 m/s
-        trim_rear_ride_height_m: 0.040   # assumed: the [FR20] static 35 mm plus rake
+        # Assumed on-track platform at the trim speed: 20 / 40 mm (rake 20 mm). With the springs
+        # above, the map's downforce at 50 m/s compresses the car 11.8 / 9.4 mm from rest, so at
+        # rest this car stands at 31.8 / 49.4 mm (platform_at_speed(config, 0)): above [FR20]'s
+        # 25 / 35 mm initial body heights, which this file does not claim to reproduce.
+        trim_front_ride_height_m: 0.020
+        trim_rear_ride_height_m: 0.040
         theodorsen_model: jones_low_k
         map:
           # Assumed table from a stated form, at 50 m/s and 1.225 kg/m^3 (ride heights in m, forces in N):

@@ -9,6 +9,7 @@ import pytest
 from aero_rig_nodes.analysis import BagDataError
 from aero_rig_nodes.analysis.car import BYTES_PER_TICK, CarRecordBuilder, car_record_from_bag_arrays, corners_in_bag
 from aero_rig_nodes.physics.vehicle import CarParams, DiscreteCar, LoaderModel, VehicleConfig, loop_labels, run_car_loop
+from aero_rig_nodes.physics.vehicle.statics import static_tire_load_N
 
 from analysis.car.car_lockstep import config_of, lockstep_run
 
@@ -58,7 +59,7 @@ def test_record_rows_are_tick_k_and_the_road_held_after_it(run):
     assert rec.aero["delivered_N"].shape == (N, 3)
     assert rec.meta["road_differs_from_post_ticks"] == 0 and rec.meta["aero_model"] == "transient"
     assert rec.meta["messages"] == {t: len(a) for t, a in run.arrays.items()}
-    np.testing.assert_allclose(rec.meta["recorded_static_tire_load_N"], run.config.static_tire_load_N, rtol=1e-12)
+    np.testing.assert_allclose(rec.meta["recorded_static_tire_load_N"], static_tire_load_N(run.config), rtol=1e-12)
     signs = np.array([1.0, 1.0, -1.0, -1.0])
     np.testing.assert_allclose(rec.mode_input_m("pitch"), run.road_m @ signs / 4, rtol=0, atol=1e-18)
 
@@ -151,7 +152,7 @@ def test_a_run_without_loaders(run):
     rec = car_record_from_bag_arrays(bare.arrays, run.config, "bag")
     assert rec.aero is None and rec.meta["aero_model"] == "none"
     np.testing.assert_allclose(rec.meta["recorded_static_tire_load_N"],
-                               run.config.with_aero("none").static_tire_load_N, rtol=1e-12)
+                               static_tire_load_N(run.config.with_aero("none")), rtol=1e-12)
     # The same bag read as a run with loaders is refused: its static loads carry no downforce.
     with pytest.raises(BagDataError, match="aero transient"):
         arrays = dict(bare.arrays, **{"/aero_load": run.arrays["/aero_load"]})

@@ -16,7 +16,7 @@ import pytest
 from aero_rig_nodes.analysis.car import (CarReportOptions, aero_metrics, analyse_car_run, body_metrics,
                                          damper_metrics, grip_metrics, ride_height_metrics)
 from aero_rig_nodes.physics.vehicle import (DiscreteCar, LoaderModel, loop_labels, run_car_loop,
-                                            simulate_car_loop)
+                                            simulate_car_loop, static_tire_load_N)
 
 from analysis.car.car_lockstep import config_of, lockstep_run
 from analysis.car.car_runs import DT_S, model_of, record_of
@@ -56,7 +56,7 @@ class Direct:
         self.labels = loop_labels(config)
         self.rows = np.vstack([np.zeros((1, out.shape[1])), out[:-1]])
         self.applied = out[:, -3:]                             # the loaders' tick k: row k as it is
-        self.static = config.static_tire_load_N
+        self.static = static_tire_load_N(config)
         self.trim_loader = np.array([LoaderModel(j, config, DT_S).trim_N for j in range(3)])
 
     def col(self, name: str) -> np.ndarray:

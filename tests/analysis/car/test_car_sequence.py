@@ -16,7 +16,8 @@ from aero_rig_nodes.analysis.car import analyse_car_run
 from aero_rig_nodes.analysis.car.report import differences, run_summary
 from aero_rig_nodes.physics.rigtest import MODE_SIGNS
 from aero_rig_nodes.physics import equivalent_modes
-from aero_rig_nodes.physics.vehicle import DiscreteCar, LoaderModel, car_loop_ss, loop_labels, run_car_loop
+from aero_rig_nodes.physics.vehicle import (DiscreteCar, LoaderModel, car_loop_ss, loop_labels, run_car_loop,
+                                            static_tire_load_N)
 
 from analysis.car.car_lockstep import config_of, lockstep_run, log_sweep, mode_drive
 from analysis.car.car_runs import DT_S, record_of
@@ -94,7 +95,7 @@ def test_per_test_grip_and_platform_are_the_loop_over_that_window(runs) -> None:
             window = slice(test.start + k0, test.stop + k0)
             by = analysis.by_mode[mode]
             for c, name in enumerate(CORNERS):
-                cpl = rows[window, labels.index(f"tire_load_change_N[{name}]")] + car.static_tire_load_N[c]
+                cpl = rows[window, labels.index(f"tire_load_change_N[{name}]")] + static_tire_load_N(car)[c]
                 assert by["grip"][name].load_variation_rms_N == pytest.approx(np.std(cpl), rel=1e-9), (aero, mode)
             for i, axle in enumerate(("front", "rear")):
                 h = car.trim_ride_height_m[i] + rows[window, labels.index(f"ride_height_change_m[{axle}]")]

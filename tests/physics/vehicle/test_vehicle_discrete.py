@@ -7,7 +7,7 @@ import tracemalloc
 import control
 import numpy as np
 
-from aero_rig_nodes.physics.vehicle import CarState, DiscreteCar, VehicleConfig, plant_ss
+from aero_rig_nodes.physics.vehicle import CarState, DiscreteCar, VehicleConfig, plant_ss, static_tire_load_N
 
 
 def test_step_is_controls_zoh_sample_at_the_end_of_each_tick(race: VehicleConfig) -> None:
@@ -42,7 +42,7 @@ def test_vectorised_twin_equals_streaming(race: VehicleConfig) -> None:
 def test_current_state_views_and_reset(race: VehicleConfig) -> None:
     car = DiscreteCar(race, 1e-3)
     state = car.current
-    assert isinstance(state, CarState) and np.allclose(state.tire_load_N, race.static_tire_load_N)
+    assert isinstance(state, CarState) and np.allclose(state.tire_load_N, static_tire_load_N(race))
     car.step(np.full(4, 0.01), np.zeros(3))
     assert state.sprung_disp_m is car.current.sprung_disp_m          # the same views, updated in place
     kept = car.current.copy()

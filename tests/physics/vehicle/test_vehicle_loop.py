@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from aero_rig_nodes.physics import RigParams, simulate_node_loop
-from aero_rig_nodes.physics.vehicle import (AeroMap, CarParams, CarSimulator, DiscreteCar, LoaderModel,
+from aero_rig_nodes.physics.vehicle import (CarParams, CarSimulator, DiscreteCar, LoaderModel,
                                             VehicleConfig, loop_labels, run_car_loop, simulate_car_loop)
 
 RNG = np.random.default_rng(11)

@@ -71,10 +71,12 @@ def test_repeated_modes_are_labelled_by_their_pure_shapes(paper: VehicleConfig) 
     mixed[:, pair] = vec[:, pair] @ np.array([[c, -s_], [s_, c]])
     m = mass_matrix(paper, added_mass=True)
     untangled = modes_module._untangle_repeated(lam, mixed, paper.n_dof, m)
-    labels = sorted(modes_module._label(paper, untangled[:paper.n_dof, i], m)[0] for i in pair)
-    mixed_labels = [modes_module._label(paper, mixed[:paper.n_dof, i], m)[1] for i in pair]
+    n = paper.n_dof
+    labels = sorted(modes_module._label(paper, untangled[:n, i], modes_module._shares(paper, untangled[:n, i], m))
+                    for i in pair)
+    mixed_heave = [modes_module._shares(paper, mixed[:n, i], m)[0] for i in pair]
     assert labels == ["heave", "pitch"]
-    assert all(0.1 < part["heave_m"] < 0.9 for part in mixed_labels)  # the mix itself is not pure
+    assert all(0.1 < share < 0.9 for share in mixed_heave)  # the mix itself is not pure
 
 
 def test_race_car_labels_and_aero_shift(race: VehicleConfig) -> None:
@@ -91,6 +93,37 @@ def test_race_car_labels_and_aero_shift(race: VehicleConfig) -> None:
         assert with_aero[label].freq_hz < without[label].freq_hz
         assert with_aero[label].damping_ratio > without[label].damping_ratio
     assert with_aero["heave"].participation["heave_m"] > 0.8
+
+
+def test_the_three_frequencies_of_a_mode_say_what_they_are(race: VehicleConfig, paper: VehicleConfig) -> None:
+    """|lambda| / 2 pi, Im(lambda) / 2 pi and the undamped frequency of the same shape: the
+    eigenvalue from the damped quarter car's characteristic polynomial (det(M s^2 + C s + K),
+    written out here), the undamped one from M^-1 K of the mechanics."""
+    cfg = paper.with_(strips=())
+    c = float(cfg.dampers.linear_Nspm[0])
+    body = next(m for m in modes(car_ss(cfg, "none"), cfg) if m.label == "heave")
+    poly = np.polysub(np.polymul([MS, c, KS], [MU, c, KS + KT]), np.polymul([c, KS], [c, KS]))
+    lam = min((r for r in np.roots(poly) if r.imag > 0), key=abs)
+    assert body.freq_hz == pytest.approx(abs(lam) / (2 * np.pi), rel=1e-9)
+    assert body.damped_freq_hz == pytest.approx(lam.imag / (2 * np.pi), rel=1e-9)
+    assert body.damped_freq_hz == pytest.approx(body.freq_hz * np.sqrt(1 - body.damping_ratio ** 2), rel=1e-12)
+    without = [m for m in modes(car_ss(race, "none"), race) if m.oscillatory]
+    w2 = np.linalg.eigvals(np.linalg.solve(mass_matrix(race, added_mass=False), stiffness_matrix(race)))
+    undamped = np.sqrt(w2.real) / (2 * np.pi)
+    for m in without:
+        if m.label in ("heave", "pitch", "roll"):
+            assert np.min(np.abs(undamped / m.undamped_freq_hz - 1)) < 1e-9, m
+            assert m.undamped_freq_hz < m.freq_hz  # the dampers stiffen the F4's body modes
+    # the paper's damper locks body and wheel into one mass on the tyre: no undamped shape is that mode's
+    assert np.isnan(body.undamped_freq_hz)
+
+
+def test_a_body_label_names_one_mode_only(race: VehicleConfig) -> None:
+    for aero in ("none", "transient"):
+        labels = [m.label for m in modes(car_ss(race, aero), race) if m.oscillatory]
+        for body in ("heave", "pitch", "roll"):
+            assert labels.count(body) == 1, labels
+        assert any(lbl.endswith("with roll") and lbl.startswith("wheel hop") for lbl in labels), labels
 
 
 def test_frf_static_gains(race: VehicleConfig) -> None:

@@ -6,11 +6,12 @@ import control
 import numpy as np
 import pytest
 
-from aero_rig_nodes.physics.vehicle import (CarSimulator, DiscreteCar, NonlinearCar, VehicleConfig, car_ss,
+from aero_rig_nodes.physics.vehicle import (CarSimulator, DiscreteCar, VehicleConfig, car_ss,
                                             simulate_nonlinear)
 from aero_rig_nodes.physics.vehicle.corner_forces import DamperCurves, bump_stop_force_N
 from aero_rig_nodes.physics.vehicle.simulate import substeps_for
 from aero_rig_nodes.physics.vehicle.statespace import output_labels
+from aero_rig_nodes.physics.vehicle.statics import static_tire_load_N
 
 
 def test_modal_simulator_equals_control(race: VehicleConfig) -> None:
@@ -94,7 +95,7 @@ def test_tyre_cannot_pull(race: VehicleConfig) -> None:
     n_out = len(output_labels(race))
     total = slice(n_out, n_out + 4)                          # tire_load_N[corner] appended last
     assert np.min(linear[:, total]) < -100.0
-    assert np.min(free[:, total]) > -1e-6 * race.static_tire_load_N.max()
+    assert np.min(free[:, total]) > -1e-6 * static_tire_load_N(race).max()
 
 
 def test_held_force_scheme_converges(race: VehicleConfig) -> None:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from aero_rig_nodes.physics.vehicle import CarParams, VehicleConfig
-from aero_rig_nodes.physics.vehicle.statics import platform_at_speed, static_state
+from aero_rig_nodes.physics.vehicle.statics import platform_at_speed, static_state, static_tire_load_N
 
 G = 9.80665
 
@@ -43,7 +43,7 @@ def test_asymmetric_cg_is_statically_determinate_per_axle(race_params: CarParams
     ch = race_params.chassis.replace(cg_to_front_axle_m=1.9, cg_to_rear_axle_m=0.85)
     p = race_params.replace(chassis=ch)
     cfg = VehicleConfig.from_car_params(p)
-    assert cfg.static_tire_load_N == pytest.approx(hand_corner_loads(p, 980.0, 1470.0), rel=1e-10)
+    assert static_tire_load_N(cfg) == pytest.approx(hand_corner_loads(p, 980.0, 1470.0), rel=1e-10)
 
 
 def test_platform_at_speed_is_an_equilibrium(race_params: CarParams, race: VehicleConfig) -> None:
@@ -63,3 +63,18 @@ def test_platform_at_speed_is_an_equilibrium(race_params: CarParams, race: Vehic
     df, dr = st.ride_height_m - [0.020, 0.040]
     front = (980 - 8000 * df + 3000 * dr - 0.5 * 1.5e5 * df**2) * (70 / 50) ** 2
     assert st.axle_downforce_N[0] == pytest.approx(front, rel=1e-9)
+
+
+def test_at_rest_the_car_carries_its_weight_alone_and_has_no_balance(race_params: CarParams,
+                                                                     race: VehicleConfig) -> None:
+    """0 m/s: no downforce, so no aero balance (NaN, without a RuntimeWarning); the corner loads
+    are the lever rule's without downforce and the tyre loads carry the weight alone."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        st = platform_at_speed(race, 0.0)
+    assert np.isnan(st.aero_balance_front) and np.all(st.axle_downforce_N == 0.0)
+    assert st.tire_load_N == pytest.approx(hand_corner_loads(race_params, 0.0, 0.0), rel=1e-9)
+    # unloaded from trim, the car rises: every ride height above its trim value
+    assert np.all(st.ride_height_m > race.trim_ride_height_m)

@@ -86,7 +86,7 @@ class _Columns:
                                    np.uint8 if name in ("corner", "mode") else np.float64) for name in fields})
 
     def add(self, batch: np.ndarray, topic: str, source: str) -> None:
-        n, end = len(batch), self.filled + len(batch)
+        end = self.filled + len(batch)
         capacity = len(self.data["stamp_ns"])
         if end > capacity:
             raise BagDataError(f"{source}: {topic} has more messages than the bag's index counts ({capacity})")

@@ -21,5 +21,6 @@ __all__, __getattr__, __dir__ = lazy_exports(__name__, {
     "recover": ("RecoveryReport", "recover_bag"),
     "summary": ("read_run_summary",),
     "typestore": ("rig_msgtypes", "rig_typestore"),
-    "writer": ("COMPRESSIONS", "DEFAULT_CHUNK_SIZE", "BagWriter"),
+    "constants": ("COMPRESSIONS", "DEFAULT_CHUNK_SIZE"),
+    "writer": ("BagWriter",),
 })

@@ -32,13 +32,12 @@ from rosbags.rosbag2.storage_mcap import McapWriter, PendingChunk
 from rosbags.typesys.store import Typestore
 from ruamel.yaml import YAML
 
+from .constants import COMPRESSIONS, DEFAULT_CHUNK_SIZE
 from .errors import BagError, BagWriteError
 from .typestore import normalize_msgtype, rig_typestore
 
 __all__ = ["BagWriter", "COMPRESSIONS", "DEFAULT_CHUNK_SIZE", "RECORDING_KEY"]
 
-COMPRESSIONS = ("none", "zstd")
-DEFAULT_CHUNK_SIZE = 256 * 1024
 MIN_CHUNK_SIZE = 1024
 RECORDING_KEY = "aero_rig.recording"  # custom_data: "in_progress" early, "complete" at close
 BAG_VERSION = 9  # rosbag2 metadata version of Jazzy

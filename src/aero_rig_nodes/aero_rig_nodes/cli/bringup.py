@@ -369,7 +369,7 @@ def _watch(station, nodes, args, sup, started: float, bar) -> str:
 
 def finish(station: Station, nodes: list[NodeProcess], args: argparse.Namespace):
     """STOP, stop the nodes, hand the summary to the recorder; the summary as stored."""
-    from aero_rig_nodes.run import RunSummary, decide
+    from aero_rig_nodes.run import decide
 
     sup = station.node
     sup.stop()

@@ -115,8 +115,6 @@ def _rig(args: argparse.Namespace, params):
 
 
 def _replay(args: argparse.Namespace, say) -> int:
-    import numpy as np
-
     from aero_rig_nodes.analysis.replay import ReplaySettings, TrackReplay, read_track_record
     from aero_rig_nodes.analysis.replay.report import write_replay_report
     from aero_rig_nodes.physics.rigtest.limits import DriveLimits

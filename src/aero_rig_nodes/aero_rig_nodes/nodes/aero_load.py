@@ -39,38 +39,21 @@ import numpy as np
 from aero_rig_msgs.msg import AeroLoad, ChassisState, RigEvent
 from std_msgs.msg import Float64
 
+from aero_rig_nodes.nodes import declarations
 from aero_rig_nodes.nodes.common import (
-    TICK_INPUT_QOS, TICK_PUBLISH_DEPTH, TOPIC_AERO_LOAD, TOPIC_AIR_SPEED, TOPIC_CHASSIS_STATE, ParamSpec,
+    TICK_INPUT_QOS, TICK_PUBLISH_DEPTH, TOPIC_AERO_LOAD, TOPIC_AIR_SPEED, TOPIC_CHASSIS_STATE,
 )
 from aero_rig_nodes.nodes.conversions import CHASSIS, encode_load, tick_time, view_time
 from aero_rig_nodes.nodes.gate import OutputGate
 from aero_rig_nodes.nodes.lifecycle import run_node
 from aero_rig_nodes.nodes.rig_node import RigNode
 from aero_rig_nodes.nodes.safety import InputGuard, Interlock
-from aero_rig_nodes.nodes.road_post import TEST_PARAMS
-from aero_rig_nodes.nodes.vehicle_params import RIG_PARAMS, declare_vehicle
+from aero_rig_nodes.nodes.vehicle_params import declare_vehicle
 from aero_rig_nodes.physics.errors import ParameterError
 from aero_rig_nodes.physics.rigtest import TestDrive, specs_from_params
 
 MAX_AIR_SPEED_MPS = 150.0  # Theodorsen is incompressible: beyond ~Mach 0.45 this is not the model
-LOADER_PARAMS = (
-    ParamSpec("rate_hz", 1000.0, "tick rate (must equal the plant's)", "Hz", 1.0, 20000.0),
-    ParamSpec("loader", 0, "loader id: 0 front-left, 1 front-right, 2 rear", "", 0, 2),
-    ParamSpec("discretisation", "tustin", "tustin | zoh"),
-    ParamSpec("prewarp_hz", 0.0, "Tustin pre-warp frequency (0: none)", "Hz", 0.0, 10000.0),
-    ParamSpec("accuracy_f_max_hz", 30.0, "refuse a rate whose filter error up to here exceeds the limits", "Hz",
-              0.1, 10000.0),
-    ParamSpec("accuracy_max_db", 0.1, "max filter magnitude error up to accuracy_f_max_hz", "dB", 1e-6, 20.0),
-    ParamSpec("accuracy_max_deg", 1.0, "max filter phase error up to accuracy_f_max_hz", "deg", 1e-6, 90.0),
-    ParamSpec("wait_for_nodes", ["quarter_car_plant"], "nodes that must subscribe to aero_load first"),
-    ParamSpec("load_gain", 1.0, "loader gain: scale on the aero load's variation about trim (1: the model, "
-              "0: trim load only); changeable while running", "", 0.0, 2.0),
-    ParamSpec("aero_force_limit_n", 5000.0, "interlock: |demanded force| limit", "N", 0.0, 1e7),
-    ParamSpec("max_heave_vel_mps", 20.0, "reject body velocities beyond +/- this (m/s, rad/s)", "m/s", 0.0, 1000.0),
-    ParamSpec("max_heave_acc_mps2", 1e4, "reject body accelerations beyond +/- this (1000 g; rad/s^2)", "m/s^2",
-              0.0, 1e7),
-)
-PARAMS = RIG_PARAMS + TEST_PARAMS + LOADER_PARAMS
+LOADER_PARAMS, PARAMS = declarations.LOADER_PARAMS, declarations.AERO_LOAD_PARAMS
 BLOCK = 1000  # trace samples computed at a time
 SPEED_PARAM = {"quarter_car": "wing.air_speed_mps", "seven_post": "car.aero.air_speed_mps"}
 VEL_FIELDS = ("heave_vel_mps", "pitch_rate_radps", "roll_rate_radps")

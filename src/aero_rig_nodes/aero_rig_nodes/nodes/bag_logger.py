@@ -45,19 +45,18 @@ from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 
-from aero_rig_nodes.bagio import COMPRESSIONS, DEFAULT_CHUNK_SIZE, BagError, BagWriter
+from aero_rig_nodes.bagio import COMPRESSIONS, BagError, BagWriter
 from aero_rig_nodes.nodes.cdr import FixedLayout
+from aero_rig_nodes.nodes import declarations
 from aero_rig_nodes.nodes.common import (
     TOPIC_AERO_LOAD, TOPIC_CHASSIS_STATE, TOPIC_CORNER_STATE, TOPIC_POST_STATE, TOPIC_RIG_EVENTS, NodeConfigError,
-    ParamSpec,
 )
 from aero_rig_nodes.nodes.lifecycle import run_node
 from aero_rig_nodes.nodes.rig_node import RigNode
 from aero_rig_nodes.nodes.seq_tracker import SeqTracker
 from aero_rig_nodes.run import SUMMARY_KEY, RunSummary, decide
 
-DEFAULT_TOPICS = [TOPIC_POST_STATE, TOPIC_CHASSIS_STATE, TOPIC_CORNER_STATE, TOPIC_AERO_LOAD, TOPIC_RIG_EVENTS,
-                  "/clock"]
+DEFAULT_TOPICS = declarations.DEFAULT_TOPICS
 # Types of the rig's own topics, by last name component: subscribed before any publisher is up.
 KNOWN_TYPES = {
     TOPIC_POST_STATE: "aero_rig_msgs/msg/PostState",
@@ -78,22 +77,7 @@ TICK_LAYOUTS = {
 EVENT_TYPE = "aero_rig_msgs/msg/RigEvent"
 PARAMS_KEY = "aero_rig.params"  # custom_data: the run's params file (YAML text)
 
-PARAMS = (
-    ParamSpec("output_dir", "", "bag folder to create (must not exist); empty: "
-              "bags/rig_<YYYY_MM_DD-HH_MM_SS> under the working directory"),
-    ParamSpec("topics", DEFAULT_TOPICS, "topics to record; relative names resolve in the node's namespace"),
-    ParamSpec("compression", "zstd", "MCAP chunk compression: none | zstd"),
-    ParamSpec("chunk_size_bytes", DEFAULT_CHUNK_SIZE, "records per MCAP chunk before it is written "
-              "(bounds the loss after SIGKILL)", "B", 4096, 64 * 1024 * 1024),
-    ParamSpec("flush_period_s", 0.5, "write the pending chunk at least this often "
-              "(bounds the loss after SIGKILL in time)", "s", 0.05, 60.0),
-    ParamSpec("queue_depth", 10000, "subscription queue depth (reliable, keep last; ~3 s at 1 kHz lockstep)", "", 1, 100000),
-    ParamSpec("discovery_period_s", 0.5, "graph poll period for topics whose type is not known yet",
-              "s", 0.05, 10.0),
-    ParamSpec("fsync", False, "fsync the file after each chunk (survives power loss, costs I/O)"),
-    ParamSpec("params_file", "", "the run's params file, stored in the bag's metadata (custom_data "
-              "aero_rig.params) so the analysis has the car the run had"),
-)
+PARAMS = declarations.BAG_LOGGER_PARAMS
 
 
 def default_output_dir() -> Path:

@@ -48,9 +48,10 @@ from aero_rig_msgs.msg import AeroLoad, ChassisState, CornerState, PostState, Ri
 from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 
+from aero_rig_nodes.nodes import declarations
 from aero_rig_nodes.nodes.common import (
     TICK_INPUT_QOS, TICK_PUBLISH_DEPTH, TOPIC_AERO_LOAD, TOPIC_CHASSIS_STATE, TOPIC_CORNER_STATE,
-    TOPIC_PLANT_PROGRESS, TOPIC_POST_STATE, TOPIC_RIG_EVENTS, ParamSpec,
+    TOPIC_PLANT_PROGRESS, TOPIC_POST_STATE, TOPIC_RIG_EVENTS,
 )
 from aero_rig_nodes.nodes.conversions import AERO, POST, encode_car_corner, encode_chassis, tick_time, view_time
 from aero_rig_nodes.nodes.gate import Gates, OutputGate
@@ -58,31 +59,10 @@ from aero_rig_nodes.nodes.lifecycle import run_node
 from aero_rig_nodes.nodes.rig_node import RigNode
 from aero_rig_nodes.nodes.safety import EVENT_QOS_DEPTH, InputGuard, Interlock
 from aero_rig_nodes.nodes.timing import TickBuffer
-from aero_rig_nodes.nodes.vehicle_params import RIG_PARAMS, RUNTIME_CAR_KEYS, declare_vehicle
+from aero_rig_nodes.nodes.vehicle_params import RUNTIME_CAR_KEYS, declare_vehicle
 from aero_rig_nodes.physics.errors import ParameterError
 
-PLANT_PARAMS = (
-    ParamSpec("timing", "lockstep", "lockstep (data-driven, deterministic) | realtime (wall clock)"),
-    ParamSpec("rate_hz", 1000.0, "tick rate", "Hz", 1.0, 20000.0),
-    ParamSpec("aero_enabled", True, "wait for and apply the aero loaders' forces (false: aero_model none)"),
-    ParamSpec("nonlinear", False, "step the car with its nonlinear corner forces (car.nonlinear.*)"),
-    ParamSpec("wait_for_nodes", ["aero_load"], "nodes that must subscribe to chassis_state before tick 0"),
-    ParamSpec("wait_for_corner_readers", [""], "nodes that must subscribe to corner_state before tick 0 (the recorder)"),
-    ParamSpec("input_timeout_s", 2.0, "wall time without an awaited input before a fault event", "s", 0.01, 3600.0),
-    ParamSpec("clock_every_ticks", 10, "publish /clock every N ticks (0: never)", "", 0, 1000000),
-    ParamSpec("progress_every_ticks", 8, "publish plant_progress every N ticks (and the last tick within 50 ms)",
-              "", 1, 100000),
-    ParamSpec("queue_depth", 64, "input window per topic: ticks a post may run ahead of the plant", "", 2, 100000),
-    ParamSpec("max_road_disp_m", 0.5, "reject post displacement beyond +/- this", "m", 0.0, 10.0),
-    ParamSpec("max_aero_force_n", 1e5, "reject aero force beyond +/- this", "N", 0.0, 1e9),
-    ParamSpec("max_air_speed_mps", 150.0, "reject an AeroLoad whose air speed is beyond this", "m/s", 0.0, 1e3),
-    ParamSpec("suspension_travel_limit_m", 0.1, "interlock: |suspension compression| limit, per corner", "m",
-              0.0, 10.0),
-    ParamSpec("trip_on_lift_off", True, "interlock: trip when a total tyre load < 0"),
-    ParamSpec("min_ride_height_m", -1.0, "interlock: a ride height below this is a plank strike (< 0: off)", "m",
-              -1.0, 1.0),
-)
-PARAMS = RIG_PARAMS + PLANT_PARAMS
+PLANT_PARAMS, PARAMS = declarations.PLANT_PARAMS, declarations.CAR_PLANT_PARAMS
 # Damper keys only the nonlinear car reads (the linear one uses the low-speed slopes).
 NONLINEAR_ONLY = ("high_speed_Nspm", "knee_mps")
 

@@ -28,11 +28,11 @@ def physics_sections() -> dict[str, tuple[str, ...]]:
 @lru_cache(maxsize=1)
 def rig_parameter_names() -> frozenset[str]:
     """Names declared by any rig node (node settings, supervision, the physics sections)."""
-    from aero_rig_nodes.nodes import aero_load, bag_logger, car_plant, road_post
+    from aero_rig_nodes.nodes.declarations import NODE_PARAMS
     from aero_rig_nodes.nodes.supervision import SUPERVISION_PARAMS
     from aero_rig_nodes.nodes.vehicle_params import car_param_specs
 
-    names = {spec.name for module in (road_post, car_plant, aero_load, bag_logger) for spec in module.PARAMS}
+    names = {spec.name for specs in NODE_PARAMS.values() for spec in specs}
     names |= {spec.name for spec in SUPERVISION_PARAMS}
     names |= {spec.name for spec in car_param_specs()}
     names |= {f"{section}.{key}" for section, keys in physics_sections().items() for key in keys}

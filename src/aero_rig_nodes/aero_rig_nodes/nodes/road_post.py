@@ -30,8 +30,9 @@ import numpy as np
 from aero_rig_msgs.msg import ChassisState, PostState, RigEvent
 from rclpy.qos import QoSProfile
 
+from aero_rig_nodes.nodes import declarations
 from aero_rig_nodes.nodes.common import (
-    TICK_INPUT_QOS, TICK_PUBLISH_DEPTH, TOPIC_PLANT_PROGRESS, TOPIC_POST_STATE, TOPIC_RIG_EVENTS, ParamSpec,
+    TICK_INPUT_QOS, TICK_PUBLISH_DEPTH, TOPIC_PLANT_PROGRESS, TOPIC_POST_STATE, TOPIC_RIG_EVENTS,
 )
 from aero_rig_nodes.nodes.conversions import CHASSIS, encode_post, tick_time, view_time
 from aero_rig_nodes.nodes import drive  # noqa: F401  (registers the bag reader for replays)
@@ -39,33 +40,16 @@ from aero_rig_nodes.nodes.gate import OutputGate
 from aero_rig_nodes.nodes.lifecycle import run_node
 from aero_rig_nodes.nodes.rig_node import RigNode
 from aero_rig_nodes.nodes.safety import EVENT_QOS_DEPTH, InputGuard, Interlock
-from aero_rig_nodes.nodes.vehicle_params import RIG_PARAMS, declare_car_params
+from aero_rig_nodes.nodes.vehicle_params import declare_car_params
 from aero_rig_nodes.physics import road
-from aero_rig_nodes.physics.rigtest import TEST_PARAMETERS, TestDrive, specs_from_params
+from aero_rig_nodes.physics.rigtest import TestDrive, specs_from_params
 
 # The paper's road step is an ideal step: 10 mm in one tick is 10 m/s, far beyond a
 # real post's limits. This preset moves the limits and interlocks out of the way.
 IDEAL_POST = {"velocity_limit_mps": 100.0, "acceleration_limit_mps2": 1e5, "interlock_velocity_mps": 100.0,
               "stroke_limit_m": 0.5, "interlock_stroke_m": 0.5}
 
-TEST_PARAMS = tuple(ParamSpec(t.name, t.default, t.description, t.unit, t.low, t.high) for t in TEST_PARAMETERS)
-PARAMS = RIG_PARAMS[:1] + TEST_PARAMS + (
-    ParamSpec("timing", "lockstep", "lockstep (data-driven, deterministic) | realtime (wall clock)"),
-    ParamSpec("rate_hz", 1000.0, "post sample rate", "Hz", 1.0, 20000.0),
-    ParamSpec("corner", 0, "corner id: 0 FL, 1 FR, 2 RL, 3 RR", "", 0, 3),
-    ParamSpec("stroke_limit_m", 0.1, "actuator end stop (+/-)", "m", 1e-6, 1.0),
-    ParamSpec("velocity_limit_mps", 1.0, "actuator velocity limit (below the velocity interlock: the servo "
-              "limits, the interlock catches a fault)", "m/s", 1e-6, 100.0),
-    ParamSpec("acceleration_limit_mps2", 500.0, "actuator acceleration limit", "m/s^2", 1e-6, 1e5),
-    ParamSpec("servo_time_constant_s", 0.0, "first-order servo lag (0: ideal)", "s", 0.0, 10.0),
-    ParamSpec("interlock_stroke_m", 0.08, "interlock: |post displacement| trip level", "m", 0.0, 1.0),
-    ParamSpec("interlock_velocity_mps", 1.5, "interlock: |post velocity| trip level", "m/s", 0.0, 100.0),
-    ParamSpec("window_ticks", 32, "lockstep lead over the plant (more than the plant's progress_every_ticks, "
-              "less than its queue_depth)", "", 1, 100000),
-    ParamSpec("wait_for_nodes", ["quarter_car_plant"], "nodes that must subscribe to post_state first"),
-    ParamSpec("input_timeout_s", 2.0, "wall time waiting for the plant before an input_timeout fault", "s",
-              0.01, 3600.0),
-)
+TEST_PARAMS, PARAMS = declarations.TEST_PARAMS, declarations.ROAD_POST_PARAMS
 
 
 class RoadPost(RigNode):

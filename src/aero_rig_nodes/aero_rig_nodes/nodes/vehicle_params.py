@@ -16,19 +16,14 @@ import numpy as np
 from rclpy.node import Node
 
 from aero_rig_nodes.nodes.common import NodeConfigError, ParamSpec, declare, declare_effects, declare_rig_params
-from aero_rig_nodes.physics.vehicle import (AERO_MODELS, CarParams, DiscreteCar, LoaderModel, NonlinearCar,
-                                            VehicleConfig)
-from aero_rig_nodes.physics.vehicle.loader import CarAeroLoads
+from aero_rig_nodes.nodes.declarations import RIG_PARAMS, RIGS
+from aero_rig_nodes.physics.vehicle.config import AERO_MODELS, VehicleConfig
+from aero_rig_nodes.physics.vehicle.params import CarParams
 
 __all__ = ["RIGS", "RIG_PARAMS", "DEFAULT_CAR", "RUNTIME_CAR_KEYS", "Vehicle", "declare_vehicle",
            "car_param_specs"]
 
-RIGS = ("quarter_car", "seven_post")
 DEFAULT_CAR = "f4_single_seater"
-RIG_PARAMS = (
-    ParamSpec("rig", "quarter_car", "quarter_car (one corner, quarter_car.* and wing.*) | seven_post (car.*)"),
-    ParamSpec("aero_model", "transient", "aero of the run: " + " | ".join(AERO_MODELS)),
-)
 
 _DAMPER = ("bump_low_speed_Nspm", "bump_high_speed_Nspm", "bump_knee_mps",
            "rebound_low_speed_Nspm", "rebound_high_speed_Nspm", "rebound_knee_mps")
@@ -62,14 +57,20 @@ class Vehicle:
             from aero_rig_nodes.physics.vehicle.truth import TruthCar
 
             return TruthCar(self.params, dt_s, self.effects, wing=bool(self.config.strips))
+        from aero_rig_nodes.physics.vehicle import DiscreteCar, NonlinearCar  # the plant's, not every node's
+
         return NonlinearCar(self.config, dt_s) if nonlinear else DiscreteCar(self.config, dt_s)
 
     def loader(self, loader_id: int, dt_s: float, method: str = "tustin", prewarp_hz: float | None = None,
                accuracy: tuple[float, float, float] | None = None) -> LoaderModel:
+        from aero_rig_nodes.physics.vehicle import LoaderModel
+
         return LoaderModel(loader_id, self.config, dt_s, method, prewarp_hz, accuracy=accuracy)
 
     def loader_trim_N(self, dt_s: float) -> np.ndarray:
         """Each loader's trim load [N]: what the static equilibrium already carries."""
+        from aero_rig_nodes.physics.vehicle.loader import CarAeroLoads
+
         return CarAeroLoads(self.config, dt_s).trim_N
 
     def value(self, name: str) -> float:

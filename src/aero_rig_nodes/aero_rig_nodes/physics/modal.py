@@ -17,7 +17,6 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import expm
 
 from .errors import PhysicsError
 
@@ -39,12 +38,16 @@ def discretise_exact(a: ArrayLike, b: ArrayLike, dt_s: float, hold: Hold = "zoh"
     a, b = np.atleast_2d(np.asarray(a, float)), np.atleast_2d(np.asarray(b, float))
     n, m = b.shape
     if hold == "zoh":
+        from scipy.linalg import expm  # here: a rig node that never discretises does not load it (~0.3 s)
+
         e = expm(np.block([[a, b], [np.zeros((m, n + m))]]) * dt_s)
         return e[:n, :n], e[:n, n:], np.zeros((n, m))
     if hold != "foh":
         raise PhysicsError(f"hold = {hold!r}: must be 'zoh' or 'foh'")
     blk = np.zeros((n + 2 * m, n + 2 * m))
     blk[:n, :n], blk[:n, n:n + m], blk[n:n + m, n + m:] = a * dt_s, b * dt_s, np.eye(m)
+    from scipy.linalg import expm
+
     e = expm(blk)
     b1 = e[:n, n + m:]
     return e[:n, :n], e[:n, n:n + m] - b1, b1

@@ -30,6 +30,7 @@ from .modal import ModalSimulator, discretise_exact
 from .params import RigParams
 from .quarter_car import OUTPUTS, SPRUNG_VEL, mechanical_ss, quarter_car_ss
 from .vehicle.config import VehicleConfig
+from .vehicle.statics import static_tire_load_N as car_static_tire_load_N
 from .vehicle.discrete import ZohStepper
 
 __all__ = ["CornerState", "CORNER_FIELDS", "DiscreteQuarterCar", "OfflineSimulator"]
@@ -87,7 +88,7 @@ class DiscreteQuarterCar:
             sysc = mechanical_ss(qc, wing if with_wing_mass else None)
         # Without the wing there is no steady downforce in the static tyre load either.
         wing_on = internal_aero is not None or with_wing_mass
-        static = VehicleConfig.from_rig_params(rig, wing=wing_on).static_tire_load_N[0]
+        static = car_static_tire_load_N(VehicleConfig.from_rig_params(rig, wing=wing_on))[0]
         return cls(sysc, dt_s, float(static))
 
     @property

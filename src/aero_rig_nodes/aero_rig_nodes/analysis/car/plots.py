@@ -27,7 +27,7 @@ from .metrics import damper_velocity_mps, front_share
 from .record import AXLE_CORNERS, CORNER_NAMES
 
 if TYPE_CHECKING:
-    from .report import CarReportOptions, CarRunAnalysis
+    from .results import CarReportOptions, CarRunAnalysis
 
 __all__ = ["car_figures"]
 

@@ -23,7 +23,6 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -31,14 +30,13 @@ import numpy as np
 from aero_rig_nodes.physics.vehicle import CarParams, VehicleConfig
 
 from ..errors import AnalysisError
-from .excitations import ModeTest, find_tests
+from .excitations import find_tests
 from .frf import CPL_OUTPUTS, ModeFrf, mode_frfs
 from .markdown import car_headline, car_summary_markdown
-from .metrics import (DEFAULT_PLANK_HEIGHT_M, DEFAULT_THRESHOLD_FRACTION, aero_metrics, body_metrics, damper_metrics,
-                      grip_metrics, map_floor_m, ride_height_metrics)
+from .metrics import aero_metrics, body_metrics, damper_metrics, grip_metrics, map_floor_m, ride_height_metrics
 from .model import CarModel
+from .results import CarReportOptions, CarRunAnalysis
 from .record import CORNER_NAMES, CarRecord
-from .spectra import DEFAULT_RESOLUTION_HZ
 from . import plots
 
 __all__ = ["CarRunAnalysis", "CarReportOptions", "analyse_car_run", "write_car_report"]
@@ -47,36 +45,6 @@ Progress = Callable[[str], None]
 HIGH_SPEED_NOTE = 0.05     # share of time above a damper knee worth a note when the car's dampers are curves
 RUN_META = ("stamp0_ns", "road_differs_from_post_ticks", "messages", "hold_from_s", "window_s", "plant_nonlinear",
             "recorded_static_tire_load_N")
-
-
-@dataclass(frozen=True)
-class CarReportOptions:
-    """Thresholds of the report (SI); ``None`` minimum ride heights: the aero map's lowest grid point."""
-
-    threshold_fraction: float = DEFAULT_THRESHOLD_FRACTION
-    min_coherence: float = 0.99
-    resolution_hz: float = DEFAULT_RESOLUTION_HZ
-    plank_height_m: float = DEFAULT_PLANK_HEIGHT_M
-    min_ride_height_m: tuple[float, float] | None = None
-
-
-@dataclass
-class CarRunAnalysis:
-    """Everything the report shows about one run."""
-
-    label: str
-    record: CarRecord
-    params: CarParams
-    model: CarModel
-    tests: list[ModeTest]
-    grip: dict[str, object]
-    ride_height: dict[str, object]
-    body: object
-    aero: object | None
-    dampers: dict[str, object]
-    frf: dict[str, ModeFrf]
-    by_mode: dict[str, dict] = field(default_factory=dict)
-    notes: list[str] = field(default_factory=list)
 
 
 def analyse_car_run(record: CarRecord, label: str, params: CarParams, *,

@@ -703,8 +703,3 @@ def corrected_model(rig: RigParams, base: EffectSet, added: EffectSet) -> tuple[
         else:
             rest = rest.with_effect(effect.name, p)
     return rig.replace(quarter_car=type(rig.quarter_car)(**qc), wing=wing), rest
-
-
-def effect_bounds(rig: RigParams, name: str) -> Mapping[str, tuple[float, float]]:
-    return REGISTRY[name].bounds(rig)
-

@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from aero_rig_nodes.physics import ParameterError, PhysicsError, RigParams
 from aero_rig_nodes.physics.effects.simulate import sample_road_velocity
 from aero_rig_nodes.physics.rigtest import TestSpec, TestSpecError, post_channels
-from aero_rig_nodes.physics.vehicle import CarParams, CarSimulator, VehicleConfig
+from aero_rig_nodes.physics.vehicle import CarParams, CarSimulator, VehicleConfig, static_tire_load_N
 
 from .spec import StudySpec
 
@@ -128,7 +128,7 @@ def _failure(sim: CarSimulator, out: Mapping[str, NDArray[np.float64]], config: 
     worst = float(np.max(poles.real))
     if worst > 0:
         return f"unstable setup: a pole at {worst:+.4g} rad/s real part"
-    static = np.asarray(config.static_tire_load_N, float)
+    static = np.asarray(static_tire_load_N(config), float)
     for i, c in enumerate(config.corner_names):
         total = static[i] + out[f"tire_load_change_N[{c}]"]
         below = np.flatnonzero(total < 0)

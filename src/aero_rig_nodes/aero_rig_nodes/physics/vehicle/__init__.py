@@ -41,6 +41,7 @@ __all__, __getattr__, __dir__ = lazy_exports(__name__, {
     "params": ('CarParams',),
     "simulate": ('CarSimulator', 'NonlinearCar', 'simulate_nonlinear'),
     "statespace": ('CORNER_FIELDS', 'car_ss', 'plant_ss'),
+    "statics": ('StaticState', 'platform_at_speed', 'static_state', 'static_tire_load_N'),
     "wings": ('WingStrip', 'strip_loads_frf'),
 })
 __all__ += ["Mode", "frf", "modes"]

@@ -16,7 +16,7 @@ damper likewise (``corner_forces``); the anti-roll bar adds k_bar (s_L - s_R) at
 wheels, k_bar = bar roll stiffness / track^2; unsprung masses move vertically only;
 no anti-dive/anti-squat or roll-centre load paths (all load goes through the springs).
 States are deviations from the static equilibrium at trim (gravity + trim downforce on
-the rig), solved here once (``static_tire_load_N``).
+the rig), solved in ``statics`` (``static_tire_load_N``).
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from ..errors import ParameterError
 from ..params import QuarterCarParams, RigParams, WingParams
 from .aeromap import AeroMap
 from .corner_forces import DamperCurves
-from .geometry import AXLE_NAMES, CORNER_NAMES, LOADER_NAMES, FL, FR, RL, RR, body_row, body_rows
+from .geometry import AXLE_NAMES, CORNER_NAMES, LOADER_NAMES, FL, FR, RL, RR, body_rows
 from .params import CarParams
 from .wings import WingStrip, strips_from_params
 
@@ -142,26 +142,6 @@ class VehicleConfig:
         if model == "none":
             return self.with_(strips=(), aero_map=None, trim_downforce_N=np.zeros_like(self.trim_downforce_N))
         raise ParameterError(f"aero_model = {model!r}: must be one of {', '.join(AERO_MODELS)}")
-
-    # ---- static equilibrium -----------------------------------------------------------------
-    def static_stiffness(self) -> NDArray[np.float64]:
-        """Springs, bars and tyres (no aero): the K that carries the static load."""
-        from .mechanics import stiffness_matrix
-        return stiffness_matrix(self)
-
-    def static_load_vector(self) -> NDArray[np.float64]:
-        """Generalised static load: gravity on body and wheels, trim downforce at the axle lines [N, N m]."""
-        q = np.zeros(self.n_dof)
-        q[:self.n_body] = -self.gravity_mps2 * self.sprung_mass_kg * body_row(0.0, 0.0, self.n_body)
-        q[self.n_body:] = -self.gravity_mps2 * self.unsprung_mass_kg
-        q[:self.n_body] -= self.axle_rows.T @ self.trim_downforce_N
-        return q
-
-    @property
-    def static_tire_load_N(self) -> NDArray[np.float64]:
-        """Tyre loads at trim [N] per corner: K x = static load, load = kt * (0 - z_unsprung)."""
-        x = np.linalg.solve(self.static_stiffness(), self.static_load_vector())
-        return -self.tire_stiffness_Npm * x[self.n_body:]
 
     # ---- builders -----------------------------------------------------------------------------
     @classmethod

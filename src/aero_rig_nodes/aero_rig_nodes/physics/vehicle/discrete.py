@@ -24,6 +24,7 @@ from ..lti import Lti
 from ..modal import ModalSimulator, discretise_exact
 from .config import VehicleConfig
 from .statespace import CORNER_FIELDS, plant_lti
+from .statics import static_tire_load_N
 
 if TYPE_CHECKING:
     import control
@@ -140,7 +141,7 @@ class DiscreteCar:
         self.sysc = plant_lti(config) if sysc is None else sysc
         self._stepper = ZohStepper(self.sysc.A, self.sysc.B, self.sysc.C, self.sysc.D, dt_s)
         self.dt_s = self._stepper.dt_s
-        self.static_tire_load_N = config.static_tire_load_N
+        self.static_tire_load_N = static_tire_load_N(config)
         nc, nb, nl = config.n_corners, config.n_body, len(config.loader_names)
         self._road, self._force = self._stepper.u[:nc], self._stepper.u[nc:nc + nl]
         self._road_vel = self._stepper.u[nc + nl:2 * nc + nl]

@@ -27,7 +27,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..discretise import Method
 from ..errors import ParameterError
-from .aero_terms import aero_terms
 from .config import VehicleConfig
 from .discrete import DiscreteCar, run_discrete
 from .loader import CarAeroLoads, LoaderModel, actuator_pole

@@ -8,7 +8,18 @@ wings' apparent mass included): the body DOF with the largest share names a body
 (heave / pitch / roll), otherwise the wheels that carry it name a wheel-hop mode
 (one corner, or an axle in or out of phase, or the four wheels' heave/pitch/roll/warp
 pattern). A mode living in the wake states (ten times their velocity in the DOF
-velocities; both are m/s) is labelled "wake lag".
+velocities; both are m/s) is labelled "wake lag". A body label names one mode only: when
+two oscillatory modes would both be "roll" (a heavily damped wheel mode that drags the
+body with it), the one with the larger share in that DOF keeps it and the other is named
+by its wheels, "with roll".
+
+Three frequencies per mode, because on a damped car they differ by several per cent:
+``freq_hz`` = |lambda| / 2 pi (the natural frequency of the damped eigenvalue: for one
+degree of freedom exactly sqrt(k/m)), ``damped_freq_hz`` = Im(lambda) / 2 pi (where a
+lightly damped mode rings), and ``undamped_freq_hz``, the frequency of the same shape with
+every damper and the aero damping removed (the stiffness and mass of the state matrix
+alone; matched to the damped mode by its shape, MAC >= 0.8, NaN when no undamped shape is
+this mode's: heavy damping can make a mode of its own).
 """
 
 from __future__ import annotations
@@ -31,14 +42,16 @@ _BODY_NAMES = ("heave", "pitch", "roll")
 
 
 class Mode(NamedTuple):
-    """One mode: natural frequency [Hz] (|lambda| / 2 pi), damping ratio, label, participation."""
+    """One mode: frequencies [Hz] (see the module docstring), damping ratio, label, participation."""
 
-    freq_hz: float
-    damping_ratio: float
+    freq_hz: float              # |lambda| / 2 pi
+    damping_ratio: float        # -Re(lambda) / |lambda|
     label: str
     participation: dict[str, float]
     oscillatory: bool
     eigenvalue: complex
+    damped_freq_hz: float = float("nan")     # Im(lambda) / 2 pi
+    undamped_freq_hz: float = float("nan")   # the same shape without damping
 
 
 def _corner_pattern(config: VehicleConfig, phi: NDArray[np.complex128], corners: list[int]) -> str:
@@ -57,20 +70,44 @@ def _corner_pattern(config: VehicleConfig, phi: NDArray[np.complex128], corners:
     return "wheel hop " + "+".join(names[c] for c in corners)
 
 
-def _label(config: VehicleConfig, phi: NDArray[np.complex128], m: NDArray[np.float64]
-           ) -> tuple[str, dict[str, float]]:
+def _shares(config: VehicleConfig, phi: NDArray[np.complex128], m: NDArray[np.float64]) -> NDArray[np.float64]:
     energy = np.real(np.conj(phi) * (m @ phi))
     total = energy.sum()
-    share = energy / total if total > 0 else np.zeros_like(energy)
-    names = list(BODY_DOF[:config.n_body]) + [f"unsprung[{c}]" for c in config.corner_names]
-    part = {n: float(s) for n, s in zip(names, share)}
-    nb = config.n_body
-    body = share[:nb]
-    if body.sum() >= 0.5:
-        return _BODY_NAMES[int(np.argmax(body))], part
-    wheels = share[nb:]
+    return energy / total if total > 0 else np.zeros_like(energy)
+
+
+def _wheel_label(config: VehicleConfig, phi: NDArray[np.complex128], share: NDArray[np.float64]) -> str:
+    wheels = share[config.n_body:]
     corners = [int(i) for i in np.flatnonzero(wheels >= 0.2 * wheels.sum())]
-    return _corner_pattern(config, phi, corners), part
+    return _corner_pattern(config, phi, corners)
+
+
+def _label(config: VehicleConfig, phi: NDArray[np.complex128], share: NDArray[np.float64]) -> str:
+    body = share[:config.n_body]
+    if body.sum() >= 0.5:
+        return _BODY_NAMES[int(np.argmax(body))]
+    return _wheel_label(config, phi, share)
+
+
+def _undamped_freqs_hz(a: NDArray[np.float64], n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Frequencies [Hz] and shapes of x'' = A21 x (A's stiffness block, no damping, no wake)."""
+    w2, shapes = np.linalg.eig(-a[n:2 * n, :n])
+    return np.sqrt(np.clip(np.real(w2), 0.0, None)) / (2 * np.pi), np.real(shapes)
+
+
+def _undamped_match(phi: NDArray[np.complex128], freqs: NDArray[np.float64], shapes: NDArray[np.float64],
+                    min_mac: float = 0.8) -> float:
+    """The undamped frequency whose shape (the span of a repeated one) holds ``phi`` (MAC >=
+    ``min_mac``); NaN when none does: the dampers then make the mode (a locked damper turns
+    body and wheel into one mass on the tyre), and no undamped frequency is its own."""
+    best, best_mac = float("nan"), min_mac
+    norm = float(np.real(np.vdot(phi, phi))) or 1.0
+    for f in np.unique(np.round(freqs, 9)):
+        basis, _ = np.linalg.qr(shapes[:, np.abs(freqs - f) <= 1e-9 * max(1.0, f)])
+        mac = float(np.sum(np.abs(basis.T @ phi) ** 2)) / norm
+        if mac >= best_mac:
+            best, best_mac = float(f), mac
+    return best
 
 
 def modes(sys: control.StateSpace, config: VehicleConfig, *, include_real: bool = True) -> list[Mode]:
@@ -80,22 +117,45 @@ def modes(sys: control.StateSpace, config: VehicleConfig, *, include_real: bool 
     n = config.n_dof
     m = mass_matrix(config, added_mass=_has_aero(sys))
     vec = _untangle_repeated(lam, vec, n, m)
-    out: list[Mode] = []
+    f_undamped, shapes = _undamped_freqs_hz(a, n)
+    names = list(BODY_DOF[:config.n_body]) + [f"unsprung[{c}]" for c in config.corner_names]
+    found: list[tuple[complex, str, NDArray[np.float64], NDArray[np.complex128], bool]] = []
     for i, lam_i in enumerate(lam):
         if lam_i.imag < -1e-9 * max(1.0, abs(lam_i)):
             continue
         oscillatory = lam_i.imag > 1e-9 * max(1.0, abs(lam_i))
         if not oscillatory and not include_real:
             continue
-        label, part = _label(config, vec[:n, i], m)
+        share = _shares(config, vec[:n, i], m)
+        label = _label(config, vec[:n, i], share)
         # Wake states are low-passed downwash velocities (m/s): compare with the DOF velocities.
         if np.linalg.norm(vec[2 * n:, i]) > 10.0 * np.linalg.norm(vec[n:2 * n, i]):
             label = "wake lag"
+        found.append((complex(lam_i), label, share, vec[:n, i], bool(oscillatory)))
+    _one_mode_per_body_label(config, found)
+    out = []
+    for lam_i, label, share, phi, oscillatory in found:
         wn = abs(lam_i)
         zeta = -lam_i.real / wn if wn > 0 else 1.0
-        out.append(Mode(wn / (2 * np.pi), float(zeta), label if oscillatory else f"{label} (real)", part,
-                        bool(oscillatory), complex(lam_i)))
+        undamped = _undamped_match(phi, f_undamped, shapes) if oscillatory else float("nan")
+        out.append(Mode(wn / (2 * np.pi), float(zeta), label if oscillatory else f"{label} (real)",
+                        {k: float(v) for k, v in zip(names, share)}, oscillatory, lam_i,
+                        lam_i.imag / (2 * np.pi), undamped))
     return sorted(out, key=lambda md: (not md.oscillatory, md.freq_hz))
+
+
+def _one_mode_per_body_label(config: VehicleConfig, found: list) -> None:
+    """A body label stays on the oscillatory mode with the largest share in that DOF; the
+    others are named by their wheels (in place)."""
+    for dof, body in enumerate(_BODY_NAMES[:config.n_body]):
+        same = [j for j, f in enumerate(found) if f[4] and f[1] == body]
+        if len(same) < 2:
+            continue
+        keep = max(same, key=lambda j: found[j][2][dof])
+        for j in same:
+            if j != keep:
+                lam_i, _, share, phi, osc = found[j]
+                found[j] = (lam_i, f"{_wheel_label(config, phi, share)} with {body}", share, phi, osc)
 
 
 def _untangle_repeated(lam: NDArray[np.complex128], vec: NDArray[np.complex128], n: int,

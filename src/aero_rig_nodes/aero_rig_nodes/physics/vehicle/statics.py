@@ -2,7 +2,7 @@
 platform (ride heights) at other speeds with the nonlinear aero map.
 
 At trim the car carries gravity and the trim downforce (map at the trim ride heights and
-speed) through springs, bars and tyres: K x = load (``VehicleConfig.static_load_vector``),
+speed) through springs, bars and tyres: K x = load (``static_load_vector``),
 tyre load = k_tyre * tyre compression. At another speed the map's downforce changes and
 with it the ride heights, which change the downforce again: ``platform_at_speed`` solves
 that fixed point (scipy ``fsolve``) on the linear springs, with the map clipped to its grid
@@ -18,9 +18,10 @@ from numpy.typing import NDArray
 
 from ..errors import PhysicsError
 from .config import VehicleConfig
+from .geometry import body_row
 from .mechanics import body_force_matrix, stiffness_matrix
 
-__all__ = ["StaticState", "static_state", "platform_at_speed"]
+__all__ = ["StaticState", "static_load_vector", "static_tire_load_N", "static_state", "platform_at_speed"]
 
 
 class StaticState(NamedTuple):
@@ -33,12 +34,27 @@ class StaticState(NamedTuple):
     chassis_disp_from_trim: NDArray[np.float64]
 
 
+def static_load_vector(config: VehicleConfig) -> NDArray[np.float64]:
+    """Generalised static load: gravity on body and wheels, trim downforce at the axle lines [N, N m]."""
+    nb = config.n_body
+    q = np.zeros(config.n_dof)
+    q[:nb] = -config.gravity_mps2 * config.sprung_mass_kg * body_row(0.0, 0.0, nb)
+    q[nb:] = -config.gravity_mps2 * config.unsprung_mass_kg
+    q[:nb] -= config.axle_rows.T @ config.trim_downforce_N
+    return q
+
+
+def static_tire_load_N(config: VehicleConfig) -> NDArray[np.float64]:
+    """Tyre loads at trim [N] per corner: K x = static load (springs, bars and tyres, no
+    aero stiffness), load = k_tyre (0 - z_unsprung)."""
+    x = np.linalg.solve(stiffness_matrix(config), static_load_vector(config))
+    return -config.tire_stiffness_Npm * x[config.n_body:]
+
+
 def static_state(config: VehicleConfig) -> StaticState:
     """The trim equilibrium (the plant's zero state)."""
     down = config.trim_downforce_N
-    total = float(down.sum())
-    balance = float(down[0] / total) if total and down.size > 1 else float("nan")
-    return StaticState(config.static_tire_load_N, down.copy(), balance, config.trim_ride_height_m.copy(),
+    return StaticState(static_tire_load_N(config), down.copy(), _front_share(down), config.trim_ride_height_m.copy(),
                        np.zeros(config.n_body))
 
 
@@ -65,6 +81,13 @@ def platform_at_speed(config: VehicleConfig, speed_mps: float) -> StaticState:
     if ok != 1:
         raise PhysicsError(f"{config.name}: no static equilibrium at {speed_mps:g} m/s ({msg})")
     down = axle_forces(x)
-    tire = config.static_tire_load_N + config.tire_stiffness_Npm * (0.0 - x[nb:])
+    tire = static_tire_load_N(config) + config.tire_stiffness_Npm * (0.0 - x[nb:])
     rh = config.trim_ride_height_m + config.axle_rows @ x[:nb]
-    return StaticState(tire, down, float(down[0] / down.sum()), rh, x[:nb])
+    return StaticState(tire, down, _front_share(down), rh, x[:nb])
+
+
+def _front_share(axle_downforce_N: NDArray[np.float64]) -> float:
+    """Aero balance (front share of the downforce); NaN, without a warning, when there is no
+    downforce to share (at rest, or a car without aero): no balance exists then."""
+    total = float(np.sum(axle_downforce_N))
+    return float(axle_downforce_N[0] / total) if total != 0.0 and axle_downforce_N.size > 1 else float("nan")

@@ -38,6 +38,7 @@ from .loader import LoaderModel
 from .loop import loop_labels, run_car_loop
 from .params import CarParams
 from .simulate import NonlinearCar
+from .statics import static_tire_load_N
 
 __all__ = ["TrackLap", "TrackRun", "simulate_track", "car_channels", "run_rig_loop", "CHANNEL_KINDS",
            "UNCONTROLLED_KINDS", "corner_channel", "loader_channel", "quasi_static_loader_demand_N", "motion_ratios"]
@@ -155,7 +156,7 @@ def car_channels(loop_out: NDArray[np.float64], config: VehicleConfig, motion_ra
     labels = loop_labels(config)
     col = {label: i for i, label in enumerate(labels)}
     out: dict[str, NDArray[np.float64]] = {}
-    static = config.static_tire_load_N
+    static = static_tire_load_N(config)
     for c, name in enumerate(config.corner_names):
         for kind, (field, _) in CHANNEL_KINDS.items():
             values = loop_out[:, col[f"{field}[{name}]"]]

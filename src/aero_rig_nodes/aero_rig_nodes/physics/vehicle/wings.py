@@ -144,7 +144,7 @@ def strip_loads_frf(strip: WingStrip, density_kgpm3: float, speed_mps: float, fr
     """
     w = 2.0 * np.pi * np.atleast_1d(np.asarray(freq_hz, float))
     s = 1j * w
-    b, a, inc = strip.semichord_m, strip.elastic_axis_a, float(strip.incidence_from_pitch)
+    b, inc = strip.semichord_m, float(strip.incidence_from_pitch)
     c_k = theodorsen(w * b / speed_mps, model)
     m_a, c_a = strip.added_mass_kg(density_kgpm3), strip.circulatory_gain_Nspm(density_kgpm3, speed_mps)
     lever = {p: getattr(strip, p) - strip.x_m for p in ("x_quarter_chord_m", "x_mid_chord_m",
