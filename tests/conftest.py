@@ -156,7 +156,7 @@ def ros_context():
 @pytest.fixture
 def rig_graph(ros_context):
     """Factory: rig_graph(**RigGraph kwargs), the rig in one process; every graph made is closed."""
-    from aero_rig_nodes.nodes.graph import RigGraph
+    from aero_rig_nodes.apps.graph import RigGraph
 
     made = []
 

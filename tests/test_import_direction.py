@@ -20,9 +20,10 @@ PKG = Path(__file__).resolve().parents[1] / "src" / "aero_rig_nodes" / "aero_rig
 ROS = ("rclpy", "rosbags", "rosidl", "aero_rig_msgs")
 # package -> (top-level modules it must not import, own subpackages it must not import, a name to touch)
 RULES = {
-    "physics": (ROS, ("bagio", "nodes", "cli", "analysis"), "RigParams.paper()"),
-    "analysis": (ROS + ("mcap",), ("bagio", "nodes", "cli"), "write_report"),
-    "run": (ROS + ("mcap",), ("bagio", "nodes", "cli", "analysis", "physics"), "RunSummary(run_id=1)"),
+    "physics": (ROS, ("bagio", "records", "nodes", "apps", "cli", "ros2cli", "analysis"), "RigParams.paper()"),
+    "analysis": (ROS + ("mcap",), ("bagio", "records", "nodes", "apps", "cli", "ros2cli"), "write_report"),
+    "run": (ROS + ("mcap",), ("bagio", "records", "nodes", "apps", "cli", "ros2cli", "analysis", "physics"),
+            "RunSummary(run_id=1)"),
 }
 
 
@@ -90,7 +91,8 @@ def test_the_circle_finder_finds_a_circle() -> None:
 
 # The package's rooms, top floor first: a module imports only from rooms below its own
 # (or from its own room). Two rooms on one floor do not import each other.
-FLOORS = {"cli": 4, "nodes": 3, "analysis": 2, "bagio": 2, "physics": 1, "run": 1}
+FLOORS = {"cli": 6, "ros2cli": 6, "apps": 5, "nodes": 4, "records": 3, "analysis": 2, "bagio": 2, "physics": 1,
+          "run": 1}
 
 
 def test_imports_run_down_the_floors_only() -> None:

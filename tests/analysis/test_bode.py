@@ -183,7 +183,7 @@ def test_compare_reports_a_known_gain_and_phase_offset_and_ignores_whole_turns()
         data.compare(model[:-1])
 
 
-# ---- the README's sine-dwell figure on the rig's discrete quarter car ----------------------------
+# ---- the sine-dwell figure of docs/results.md on the rig's discrete quarter car ----------------------------
 # The paper's car (sec. 5.2) and wing, written out; the rig's discrete model is built from them
 # with scipy below, the continuous F1/F2 by solving Eq. 26 (with Eq. 13's force) at each s.
 QC_MS_KG, QC_MU_KG, QC_KU_NPM, QC_KS_NPM, QC_CS_NSPM = 40.0, 8.0, 15000.0, 2000.0, 1200.0
@@ -250,7 +250,7 @@ def graph_drive() -> tuple[np.ndarray, np.ndarray, list[Dwell]]:
 
 @pytest.mark.parametrize("aero", [False, True], ids=["no_aero", "aero"])
 def test_sine_dwell_of_the_rigs_discrete_car_meets_the_readme_figure(aero):
-    """README: 'the sine-dwell fit matches F1/F2 to 0.013 dB / 0.04 deg against the continuous model
+    """docs/results.md: 'the sine-dwell fit matches F1/F2 to 0.013 dB / 0.04 deg against the continuous model
     with the half-tick hold delay', on the graph acceptance test's drive. The graph runs the discrete
     loop built here (exact ZOH car, Tustin filter, one-tick force hold), so it is simulated without
     ROS. Bound 0.02 dB / 0.06 deg: the hold's sinc(f dt) alone is -0.0129 dB at 30 Hz, the wing's

@@ -12,7 +12,7 @@ References, and why they are the right ones:
   over [t_k, t_k+1) is PostState k, stamped t_k. Against the continuous F1/F2 of the
   physics core the recorded response is therefore F(jw) e^{-jw dt/2} sinc(f dt)
   (+ aliasing), and with the wing also the one-tick aero loop delay. The required
-  0.02 dB / 0.06 deg (the README's 0.013 dB / 0.04 deg with a margin) is checked
+  0.02 dB / 0.06 deg (the 0.013 dB of docs/results.md / 0.04 deg with a margin) is checked
   against the continuous F1/F2 with the half-tick delay;
   without it the phase is 5.4 deg off at 30 Hz (checked too: the delay is needed,
   and it is the only correction).
@@ -72,7 +72,7 @@ def drive_profile() -> tuple[np.ndarray, np.ndarray, list[Dwell], tuple[float, f
 def record_bag(context, out, aero: bool, drive_csv, n_ticks: int) -> None:
     """Run the lockstep graph with a bag_logger in one executor to the end of the drive, and end
     the run as bringup does (the supervisor's summary, completed by the recorder, in the bag)."""
-    from aero_rig_nodes.nodes.graph import RigGraph
+    from aero_rig_nodes.apps.graph import RigGraph
 
     graph = RigGraph(context, aero=aero, record=False, bag=str(out),
                      post={"test.signal": "replay", "test.drive_file": str(drive_csv), "test.duration_s": n_ticks * DT,
@@ -113,7 +113,7 @@ def recorded(tmp_path_factory):
 @pytest.fixture(scope="module")
 def records(recorded):
     """The bags read back the way rig_report reads them (bagio batches -> BagRecordBuilder)."""
-    from aero_rig_nodes.cli.rig_report import load_input
+    from aero_rig_nodes.records import load_input
 
     rig = RigParams.paper()
     return {aero: load_input(path, rig) for aero, path in recorded.items()}
@@ -153,7 +153,7 @@ def test_sine_dwell_bode_of_the_recorded_plant_matches_F1_F2(records, aero, chan
     continuous = model_frf(_models(aero)[channel], f, delay_s=DT / 2)
     issue = bode.compare(continuous)
     assert issue.n == len(DWELLS_HZ_S)
-    # The README claims 0.013 dB / 0.04 deg against the continuous model with the half-tick delay.
+    # docs/results.md claims 0.013 dB / 0.04 deg against the continuous model with the half-tick delay.
     assert issue.max_abs_db < 0.02 and issue.max_abs_deg < 0.06, issue.summary()
     exact = bode.compare(_exact(aero, channel, f))
     assert exact.max_abs_db < 0.01 and exact.max_abs_deg < 0.05, exact.summary()

@@ -146,7 +146,7 @@ def test_a_truncated_bag_is_refused_then_read_with_recover(good_bag, tmp_path, c
     with mcap.open("r+b") as f:
         f.truncate(mcap.stat().st_size * 2 // 3)
     line = refused([bag, "--out", tmp_path / "r"], capsys, mcap)
-    assert "rig_report --recover" in line
+    assert line.startswith("rig_report: ") and "(--recover does that)" in line
     # Recovered, it is not the whole run the recorder wrote: refused, then analysed on request.
     line = refused([bag, "--out", tmp_path / "r", "--recover"], capsys, bag)
     assert "truncated" in line and "--allow-failed-run" in line

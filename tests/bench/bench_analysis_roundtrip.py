@@ -161,7 +161,7 @@ def _roundtrip(path: str, mode: str, trace: bool) -> dict:
     from aero_rig_nodes.analysis import (aero_metrics, find_segments, grip_metrics, h1_bode, record_from_bag_arrays,
                                          ride_metrics, write_report)
     from aero_rig_nodes.bagio import BagReader, rig_typestore
-    from aero_rig_nodes.cli.rig_report import load_input
+    from aero_rig_nodes.records import load_input
     from aero_rig_nodes.physics import RigParams
 
     rig_typestore()

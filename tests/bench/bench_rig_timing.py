@@ -39,7 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from support.rig import IDEAL_POST  # noqa: E402
 
 from aero_rig_nodes.nodes.conversions import CHASSIS  # noqa: E402
-from aero_rig_nodes.nodes.graph import RigGraph  # noqa: E402
+from aero_rig_nodes.apps.graph import RigGraph  # noqa: E402
 from aero_rig_nodes.nodes.rig_layout import rig_layout  # noqa: E402
 from aero_rig_nodes.nodes.timing import spin_realtime  # noqa: E402
 

@@ -35,7 +35,7 @@ from aero_rig_nodes.physics.vehicle.track import TrackLap, simulate_track  # noq
 def _rig(name: str, params: CarParams):
     if name == "offline":
         return OfflineRig(params, nonlinear=True)
-    from aero_rig_nodes.nodes.replay_rig import GraphRig, ProcessRig
+    from aero_rig_nodes.apps.replay_rig import GraphRig, ProcessRig
     from aero_rig_nodes.nodes.vehicle_params import car_param_specs
     if name == "graph":
         return GraphRig(params, car_overrides={s.name: s.default for s in car_param_specs(params)},

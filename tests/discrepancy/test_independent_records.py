@@ -13,7 +13,7 @@ per kind of record:
 * an effect outside the library (a sensor bracket mode): unexplained residual, nothing named;
   beside a library effect, that effect and an unexplained rest.
 
-``tests/discrepancy/scoreboard.py`` runs the whole catalogue (the README's table).
+``tests/discrepancy/scoreboard.py`` runs the whole catalogue (the table in docs/results.md).
 """
 from __future__ import annotations
 

@@ -1,9 +1,9 @@
-"""The README's discrepancy worked example, run as the README runs it (~20 s).
+"""The discrepancy worked example of docs/results.md, run as it is run there (~20 s).
 
 ``write_example`` puts a bump stop (gap 6 mm, 20 kN/m) and ground effect (600 N/m) into the
 paper's car, plus white sensor noise; the CLI identifies them from the CSV alone. Checked:
 
-* the effects found against the truth put in, at the precision the README prints them
+* the effects found against the truth put in, at the precision docs/results.md prints them
   (600.11 N/m, 5.9998 mm, 20,005 N/m: within 0.15 N/m, 1 um, 8 N/m), and the truth inside
   the reported 99 % intervals;
 * the held-out NRMSE after the fit against the noise alone: a right model leaves the sensor
@@ -11,7 +11,7 @@ paper's car, plus white sensor noise; the CLI identifies them from the CSV alone
 * the held-out NRMSE and RMS before (the nominal model) against the nominal simulated here with
   python-control (its continuous-time response, the road joined by lines between samples) from
   the static sag worked out by hand, not through the identification's simulator, and the
-  README's figures.
+  figures of docs/results.md.
 """
 from __future__ import annotations
 
@@ -31,19 +31,19 @@ pytestmark = [pytest.mark.slow, pytest.mark.timeout(180)]
 
 TRUTH_GROUND_EFFECT_NPM = 600.0
 TRUTH_BUMP_GAP_M, TRUTH_BUMP_STIFFNESS_NPM = 0.006, 20000.0
-# README: 'noise sigma' column (what write_example adds)
+# docs/results.md: 'noise sigma' column (what write_example adds)
 NOISE_SIGMA = {"sprung_m": 50e-6, "unsprung_m": 50e-6, "tire_force_N": 3.0, "aero_force_N": 0.5}
 CHANNEL_COLUMN = {"sprung": "sprung_m", "unsprung": "unsprung_m", "tire_load": "tire_force_N",
                   "aero_force": "aero_force_N"}
-# README table, held-out part of the record: NRMSE and RMS of the nominal model
-README_BEFORE_NRMSE = {"sprung": 0.2001, "unsprung": 0.0605, "tire_load": 0.1449, "aero_force": 0.8990}
-README_BEFORE_RMS = {"sprung": (3.576e-3, 0.5e-6), "unsprung": (1.010e-3, 0.5e-6), "tire_load": (15.46, 0.005),
+# docs/results.md table, held-out part of the record: NRMSE and RMS of the nominal model
+RESULTS_BEFORE_NRMSE = {"sprung": 0.2001, "unsprung": 0.0605, "tire_load": 0.1449, "aero_force": 0.8990}
+RESULTS_BEFORE_RMS = {"sprung": (3.576e-3, 0.5e-6), "unsprung": (1.010e-3, 0.5e-6), "tire_load": (15.46, 0.005),
                      "aero_force": (10.45, 0.005)}  # (value, half a unit of the printed digit)
 
 
 @pytest.fixture(scope="module")
 def example(tmp_path_factory):
-    """(measured record, JSON report, corrected params path) of the README's two commands."""
+    """(measured record, JSON report, corrected params path) of the two commands of docs/results.md."""
     base = tmp_path_factory.mktemp("worked_example")
     csv, report, params = base / "example.csv", base / "example.json", base / "corrected.yaml"
     write_example(csv)
@@ -71,16 +71,16 @@ def test_effects_found_are_the_truth_at_the_readme_precision(example) -> None:
     found = {e["name"]: (e["parameters"], e["stderr"]) for e in data["effects"]}
     assert set(found) == {"ground_effect", "bump_stop"}
     (ground, ground_se), (bump, bump_se) = found["ground_effect"], found["bump_stop"]
-    assert abs(ground["aero_stiffness_Npm"] - TRUTH_GROUND_EFFECT_NPM) < 0.15       # README 600.11
-    assert abs(bump["gap_m"] - TRUTH_BUMP_GAP_M) < 1e-6                              # README 5.9998 mm
-    assert abs(bump["stiffness_Npm"] - TRUTH_BUMP_STIFFNESS_NPM) < 8.0              # README 20,005
+    assert abs(ground["aero_stiffness_Npm"] - TRUTH_GROUND_EFFECT_NPM) < 0.15       # docs/results.md 600.11
+    assert abs(bump["gap_m"] - TRUTH_BUMP_GAP_M) < 1e-6                              # docs/results.md 5.9998 mm
+    assert abs(bump["stiffness_Npm"] - TRUTH_BUMP_STIFFNESS_NPM) < 8.0              # docs/results.md 20,005
     ci = {e["name"]: e["ci99"] for e in data["effects"]}
     for name, param, truth in [("ground_effect", "aero_stiffness_Npm", TRUTH_GROUND_EFFECT_NPM),
                                ("bump_stop", "gap_m", TRUTH_BUMP_GAP_M),
                                ("bump_stop", "stiffness_Npm", TRUTH_BUMP_STIFFNESS_NPM)]:
         lo, hi = ci[name][param]
         assert lo < truth < hi, (name, param, lo, hi)
-    assert 0 < bump_se["gap_m"] and ground_se["aero_stiffness_Npm"] == pytest.approx(0.10, abs=0.005)  # README 0.10
+    assert 0 < bump_se["gap_m"] and ground_se["aero_stiffness_Npm"] == pytest.approx(0.10, abs=0.005)  # docs/results.md 0.10
     # the corrected params file carries what was found, for the rig nodes to load
     _rig, effects = load_model(params)
     assert effects.params("ground_effect")["aero_stiffness_Npm"] == pytest.approx(ground["aero_stiffness_Npm"])
@@ -129,6 +129,6 @@ def test_held_out_error_before_is_the_nominal_model_simulated_independently(exam
         rms = float(np.sqrt(np.mean(residual[hold] ** 2)))
         nrmse = rms / float(np.std(record[column][hold]))
         assert data["baseline"]["holdout"]["nrmse"][channel] == pytest.approx(nrmse, rel=1e-5), channel
-        assert nrmse == pytest.approx(README_BEFORE_NRMSE[channel], abs=5e-5), channel
-        value, half_digit = README_BEFORE_RMS[channel]
+        assert nrmse == pytest.approx(RESULTS_BEFORE_NRMSE[channel], abs=5e-5), channel
+        value, half_digit = RESULTS_BEFORE_RMS[channel]
         assert rms == pytest.approx(value, abs=half_digit), channel

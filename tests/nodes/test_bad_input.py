@@ -11,7 +11,7 @@ from rclpy.exceptions import InvalidParameterValueException
 from rclpy.parameter import Parameter
 
 from aero_rig_nodes.nodes.aero_load import AeroLoader
-from aero_rig_nodes.nodes.graph import make_executor, overrides
+from aero_rig_nodes.apps.graph import make_executor, overrides
 from aero_rig_nodes.nodes.car_plant import CarPlant
 from aero_rig_nodes.physics import DiscreteAeroFilter, DiscreteQuarterCar, RigParams
 

@@ -93,7 +93,7 @@ def test_test_sequence_segments_drive_the_post_continuously(rig_graph):
 
 
 def test_bad_segment_is_refused_naming_it(ros_context):
-    from aero_rig_nodes.nodes.graph import overrides
+    from aero_rig_nodes.apps.graph import overrides
     from aero_rig_nodes.nodes.road_post import RoadPost
 
     with pytest.raises(ValueError, match=r"test 'step heigth=3': test.heigth = '3': unknown key"):

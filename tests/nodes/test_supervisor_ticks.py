@@ -7,7 +7,7 @@ import pytest
 import rclpy
 from aero_rig_msgs.msg import ChassisState
 
-from aero_rig_nodes.nodes.graph import make_executor
+from aero_rig_nodes.apps.graph import make_executor
 from aero_rig_nodes.nodes.supervisor import RunSupervisor
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(60)]

@@ -51,7 +51,7 @@ ROAD_POST = ["test.signal:=random", "test.road_class:=C", "test.speed_mps:=20.0"
 
 def _record_bag(bag, plant=()):
     """Bring the graph up on the road, record a bag, read it as the analysis does (``analysis.from_bag``)."""
-    from aero_rig_nodes.cli.rig_report import load_input
+    from aero_rig_nodes.records import load_input
 
     args = ["--bag", str(bag), "--timeout", "200", "--post", *ROAD_POST]
     if plant:

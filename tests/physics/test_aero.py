@@ -95,7 +95,7 @@ def test_exact_theodorsen_against_tabulated_values() -> None:
 
 
 def test_jones_approximation_error_against_exact() -> None:
-    """README: 'Jones' C(k) is within 2.4 % of the exact (Hankel-function) Theodorsen function for
+    """docs/results.md: 'Jones' C(k) is within 2.4 % of the exact (Hankel-function) Theodorsen function for
     all k'; physics.md: |dC| <= 0.0148, 0.15 dB, 1.3 deg piecewise, 2.32 % / 2.81 % for one set alone.
     The piecewise worst case sits just above the switch at k = 0.5, so that k is on the grid."""
     k = np.unique(np.concatenate([np.geomspace(1e-4, 100, 20000), [0.5, 0.5 * (1 + 1e-12)]]))
@@ -158,7 +158,7 @@ def test_paper_convention_equals_eq24_written_out() -> None:
 
 def test_theory_against_table5_at_the_reports_figures() -> None:
     """Table 5 (CFD) minus Theodorsen (piecewise Jones, paper convention), pooled over the three
-    angles. README / physics report: gain within 0.98 dB up to 32 Hz and 0.70 dB at 64-800 Hz
+    angles. docs/results.md / physics report: gain within 0.98 dB up to 32 Hz and 0.70 dB at 64-800 Hz
     (CFD 0.44 dB low on average there); phase up to 9.1 deg up to 32 Hz and 20.2 deg at
     64-800 Hz, mean -10 deg there (the CFD lags; -10.1 in docs/discrepancy.md)."""
     f, cfd_db, cfd_deg = table5()

@@ -1,5 +1,5 @@
 """Discrete aero filter: against the exact bilinear and hold maps of the continuous c_a C(s) built
-here, a sine fit of the streaming object, the README's accuracy figures, and rate checks."""
+here, a sine fit of the streaming object, the accuracy figures of docs/results.md, and rate checks."""
 
 from __future__ import annotations
 
@@ -97,9 +97,9 @@ def test_streaming_sine_response_matches_the_independent_map(method: str, prewar
 
 
 def test_readme_tustin_and_zoh_accuracy_at_1khz_up_to_20hz() -> None:
-    """README: 'Tustin filter at 1 kHz within 0.003 dB / 0.003 deg of the continuous model up to
+    """docs/results.md: 'Tustin filter at 1 kHz within 0.003 dB / 0.003 deg of the continuous model up to
     20 Hz (ZOH: 0.11 dB / 1.1 deg)'. From the exact maps: Tustin 0.0029 dB (at 20 Hz) and
-    0.0034 deg (at ~16.6 Hz: the phase error is not monotonic), so the README's 0.003 deg is
+    0.0034 deg (at ~16.6 Hz: the phase error is not monotonic), so the 0.003 deg of docs/results.md is
     rounded below the true maximum; ZOH 0.11 dB / 1.1 deg (1.14 deg at 20 Hz)."""
     f = np.linspace(0.0, 20.0, 4001)[1:]
     mag, ph = error_db_deg(f, 1e-3, "tustin")

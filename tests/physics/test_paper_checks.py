@@ -7,7 +7,7 @@ pi rho c U span C(s) acts on the sprung heave velocity, and Jones' C(s) (Eq. 18,
 a1 = 0.045, a2 = 0.30) is realised as two wake-lag states. scipy's solve_ivp integrates it
 (DOP853, rtol 1e-12) and locates the extrema as events, so no sampling error enters.
 
-Each figure is checked twice: the README's number at the precision it is printed with, and the
+Each figure is checked twice: the number of docs/results.md at the precision it is printed with, and the
 package (step_comparison, claim_variants, span_for_peak_reduction, the report's tables) against
 the independent integration, at a tolerance set by how finely the package samples.
 """
@@ -142,7 +142,7 @@ def comparison() -> pc.StepComparison:
 
 
 def test_readme_step_peaks_and_the_5_3_percent_drop(independent) -> None:
-    """README: 'sprung peak with aero 5.3 % lower (15.04 -> 14.24 mm)'."""
+    """docs/results.md: 'sprung peak with aero 5.3 % lower (15.04 -> 14.24 mm)'."""
     no, aero = independent["no_aero"].sprung_peak_m, independent["aero"].sprung_peak_m
     assert 1e3 * no == pytest.approx(15.04, abs=0.005)
     assert 1e3 * aero == pytest.approx(14.24, abs=0.005)
@@ -150,7 +150,7 @@ def test_readme_step_peaks_and_the_5_3_percent_drop(independent) -> None:
 
 
 def test_readme_period_between_peaks(independent) -> None:
-    """README: 'shorter with aero: 0.3665 -> 0.3611 s (1.5 %)' (the paper's Ta < Ts)."""
+    """docs/results.md: 'shorter with aero: 0.3665 -> 0.3611 s (1.5 %)' (the paper's Ta < Ts)."""
     no, aero = independent["no_aero"].period_between_peaks_s, independent["aero"].period_between_peaks_s
     assert no == pytest.approx(0.3665, abs=5e-5)
     assert aero == pytest.approx(0.3611, abs=5e-5)
@@ -158,7 +158,7 @@ def test_readme_period_between_peaks(independent) -> None:
 
 
 def test_readme_tire_deflection_rebound_peak_drop(independent) -> None:
-    """README: 'Tyre-deflection rebound peak: 7.2 % lower' (it starts at +10 mm in both)."""
+    """docs/results.md: 'Tyre-deflection rebound peak: 7.2 % lower' (it starts at +10 mm in both)."""
     no, aero = independent["no_aero"].tire_rebound_m, independent["aero"].tire_rebound_m
     assert no < 0 and aero < 0  # a rebound: the tyre extends past its static length
     assert reduction_pct(aero, no) == pytest.approx(7.2, abs=0.05)
@@ -201,7 +201,7 @@ def test_claim_variants_equal_the_independent_integration(comparison, independen
 
 
 def test_span_for_eight_percent_is_1_55_m() -> None:
-    """README: '8 % would need a 1.55 m span': the independent drop crosses 8 % between 1.545 and 1.555 m."""
+    """docs/results.md: '8 % would need a 1.55 m span': the independent drop crosses 8 % between 1.545 and 1.555 m."""
     base = integrate_step(PaperCar(wing=False)).sprung_peak_m
 
     def drop(span_m: float) -> float:
@@ -273,7 +273,7 @@ def sampled_loop(dt_s: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def test_loop_delay_at_1khz_against_an_independent_sampled_loop(independent) -> None:
-    """README: the graph's one-sample loop delay is '3.7 um on the 14 mm step peak at 1 kHz'."""
+    """docs/results.md: the graph's one-sample loop delay is '3.7 um on the 14 mm step peak at 1 kHz'."""
     dt, n = 1e-3, 3000
     a, b = sampled_loop(dt)
     x, loop_y1 = np.zeros(a.shape[0]), np.empty(n)

@@ -5,7 +5,7 @@ Each row brings the quarter-car rig up as processes (bringup, its own ROS domain
 one bad thing to it once it runs, and checks: the verdict is not a pass (bringup's exit
 code, or for a killed supervisor the verdict stored in the bag), the one-line reason
 names the fault, the bag reads back (strictly, or up to its last chunk for a killed
-recorder) and no node outlives the run. The README's reliability table is this list.
+recorder) and no node outlives the run. The reliability table of docs/operating.md is this list.
 
 A row's test is as long as its fault needs (what a row costs is the rig's start and its
 ticks, not the fault): a kill or a stop ends the run when it lands, so 5 s of test is

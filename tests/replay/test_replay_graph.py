@@ -15,7 +15,7 @@ import pytest
 from aero_rig_nodes.analysis.replay import OfflineRig, ReplaySettings, TrackRecord, TrackReplay, motion_ratios
 from aero_rig_nodes.bagio.reader import BagReader
 from aero_rig_nodes.bagio.summary import read_run_summary
-from aero_rig_nodes.nodes.replay_rig import GraphRig, ProcessRig
+from aero_rig_nodes.apps.replay_rig import GraphRig, ProcessRig
 from aero_rig_nodes.nodes.vehicle_params import car_param_specs
 from aero_rig_nodes.physics.rigtest.drive_file import read_drive_file
 from aero_rig_nodes.physics.vehicle import CarParams
@@ -83,7 +83,7 @@ def test_the_final_drive_through_processes_equals_its_in_process_run(replayed, t
 def test_a_rig_bag_is_a_track_record_of_that_run(replayed):
     """A recorded run to reproduce: its damper travels are the targets, its loaders' traces the
     speed, ax and ay; exactly what the run recorded."""
-    from aero_rig_nodes.nodes.replay_rig import track_record_from_bag
+    from aero_rig_nodes.apps.replay_rig import track_record_from_bag
 
     params, out, _ = replayed
     record = track_record_from_bag(out / "iteration_01" / "bag", params)

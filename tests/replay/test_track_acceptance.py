@@ -6,7 +6,7 @@ the linear model that the measured FRF stands for has. The rig holds the same ca
 iteration must get every damper within 3 % relative RMS error in at most six runs, and
 the report must state the channels it did not control. Offline (the core's tick loop,
 which the node-graph tests show is the graph to 1e-12), 20 s so the suite stays quick;
-the README's 60 s figure runs the node graph (``track_replay bags/track_f4_60s.csv``).
+the 60 s figure of docs/results.md runs the node graph (``track_replay bags/track_f4_60s.csv``).
 """
 from __future__ import annotations
 

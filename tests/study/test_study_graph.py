@@ -9,7 +9,7 @@ import subprocess
 import pytest
 
 from aero_rig_nodes.analysis.study import evaluate_case, run_study, study_from_dict
-from aero_rig_nodes.nodes.study_graph import compare, graph_case
+from aero_rig_nodes.apps.study_graph import compare, graph_case
 
 from .common import small_grid
 

@@ -28,7 +28,7 @@ def _ros2(*args: str, env: dict, timeout: float = 90) -> subprocess.CompletedPro
 
 @pytest.fixture
 def rig_bag(ros_context, tmp_path):
-    from aero_rig_nodes.nodes.graph import RigGraph
+    from aero_rig_nodes.apps.graph import RigGraph
 
     bag = tmp_path / "run"
     graph = RigGraph(ros_context, record=False, bag=str(bag),

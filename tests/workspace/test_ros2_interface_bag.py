@@ -41,7 +41,7 @@ def test_interface_list_and_an_unknown_type():
 def test_bag_info_of_a_recorded_run(ros_context, tmp_path):
     from rosbags.highlevel import AnyReader
 
-    from aero_rig_nodes.nodes.graph import RigGraph
+    from aero_rig_nodes.apps.graph import RigGraph
 
     bag, n = tmp_path / "run", 400
     graph = RigGraph(ros_context, record=False, bag=str(bag),

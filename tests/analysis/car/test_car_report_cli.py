@@ -146,7 +146,8 @@ def test_a_truncated_bag(bags, tmp_path, capsys):
     mcap = bag / "cut.mcap"
     with mcap.open("r+b") as f:
         f.truncate(mcap.stat().st_size * 2 // 3)
-    assert "rig_report --recover" in refused([bag, "--out", tmp_path / "r"], capsys, mcap)
+    line = refused([bag, "--out", tmp_path / "r"], capsys, mcap)
+    assert line.startswith("rig_report: ") and "(--recover does that)" in line
     line = refused([bag, "--out", tmp_path / "r", "--recover"], capsys, bag)
     assert "truncated" in line and "--allow-failed-run" in line
     assert not (tmp_path / "r").exists()

@@ -1,6 +1,6 @@
 """Measured data in one shape, whether it came from a rig bag or a DAQ's CSV.
 
-The CSV contract (README "Measured-data CSV contract"): a header row, comma
+The CSV contract (README, "Measured data"; in full docs/operating.md): a header row, comma
 separated, SI units, one row per sample at a constant rate.
 
     required: time_s, road_m, sprung_m, unsprung_m

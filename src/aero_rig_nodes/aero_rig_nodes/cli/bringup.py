@@ -43,68 +43,20 @@ from __future__ import annotations
 import argparse
 import os
 import secrets
-import signal
-import subprocess
 import sys
-import threading
-import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 from aero_rig_nodes.cli.progress import Progress, add_progress_arguments
+from aero_rig_nodes.cli.rig_processes import NodeProcess, start_nodes, stop_nodes
+from aero_rig_nodes.cli.run_station import SUPERVISOR_TIMEOUT_S, Station, finish, other_rig, wait_armed, watch
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
-PACKAGE = "aero_rig_nodes"
-RIG_NODE_PREFIXES = ("road_post", "quarter_car_plant", "car_plant", "aero_load", "bag_logger", "rig_supervisor")
-SUPERVISOR_TIMEOUT_S = 3.0   # nodes stop when the supervisor's heartbeat is gone this long
-STARTUP_TIMEOUT_S = 60.0     # every node up and heard within this
-STOP_TIMEOUT_S = 15.0        # per node, after SIGINT, before SIGKILL
 OVERRIDE_GROUPS = ("post", "plant", "aero")   # --post NAME:=VALUE ... for those nodes
-LEASE_S = 6.0                # the DDS participant lease of the rig's Fast DDS profile (ros2_ws/dds)
 
 
 class UsageError(ValueError):
     """A bad argument or file: one line, exit 2, nothing started."""
-
-
-@dataclass
-class NodeProcess:
-    executable: str
-    params: list[str] = field(default_factory=list)
-    name: str = ""                  # the node name, when it is not the executable's
-    proc: subprocess.Popen | None = None
-    stopped_by_us: bool = False
-    last_error: str | None = None   # the node's last 'error: ...' line on stderr
-
-    def start(self, params_file: str, env: dict[str, str]) -> None:
-        """Start the process; its stderr is passed through and its error lines remembered."""
-        self.proc = subprocess.Popen(self.argv(params_file), start_new_session=True, env=env,
-                                     stderr=subprocess.PIPE, text=True, errors="replace")
-        threading.Thread(target=self._relay, daemon=True).start()
-
-    def _relay(self) -> None:
-        for line in self.proc.stderr:
-            if line.startswith("error:"):
-                self.last_error = line.strip()
-            # The nodes' INFO log is progress: shown where bringup's phase lines are.
-            if _progress.lines or not line.startswith(("[INFO]", "[DEBUG]")):
-                sys.stderr.write(line)
-        sys.stderr.flush()
-
-    @property
-    def node_name(self) -> str:
-        return self.name or self.executable
-
-    def argv(self, params_file: str | None) -> list[str]:
-        args = ["ros2", "run", PACKAGE, self.executable, "--ros-args"]
-        if self.name and self.name != self.executable:
-            args += ["-r", f"__node:={self.name}"]
-        if params_file:
-            args += ["--params-file", params_file]
-        for p in self.params:
-            args += ["-p", p]
-        return args
 
 
 def default_params_file(rig: str) -> str:
@@ -202,231 +154,12 @@ def _check_test(args: argparse.Namespace) -> None:
     args.segments = [spec.to_dict() for spec in specs]
 
 
-def other_rig(station, discovery_s: float = 1.0, lease_s: float = LEASE_S + 1.0) -> str | None:
-    """Why this run must not start on this ROS domain (another rig is live), or None.
-
-    A supervisor heard (its heartbeat) is a live rig. Rig nodes on the graph may be a
-    crashed run's, lingering until their DDS lease ends: wait for them to go; if they
-    stay, they are alive (started by hand?) and their names would fool this run's start.
-    """
-    start = time.monotonic()
-    ours = station.node.get_name()
-    while True:
-        station.spin(0.1)
-        if station.node.other_runs:
-            return f"the supervisor of run {next(iter(station.node.other_runs))} is running"
-        names = sorted({n for n, _ in station.node.get_node_names_and_namespaces()
-                        if n.startswith(RIG_NODE_PREFIXES) and n != ours})
-        waited = time.monotonic() - start
-        if not names and waited >= discovery_s:
-            return None
-        if names and waited >= lease_s:
-            return f"rig nodes are up without this supervisor ({', '.join(names)})"
-
-
 # -- the run ----------------------------------------------------------------------------
-class Station:
-    """The supervisor node in this process, spun by hand, with its signal handling."""
-
-    def __init__(self, run_id: int, args: argparse.Namespace, test: str) -> None:
-        import rclpy
-        from rclpy.signals import SignalHandlerOptions
-
-        from aero_rig_nodes.nodes.supervisor import RunSupervisor
-
-        self.rclpy = rclpy
-        self.signal: int | None = None
-        # Not sys.argv: our NAME:=VALUE arguments are not ROS remaps. Our own signal handlers:
-        # a signal ends the run cleanly instead of shutting the context under our feet.
-        rclpy.init(args=["rig_bringup"], signal_handler_options=SignalHandlerOptions.NO)
-        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-            signal.signal(sig, self._on_signal)
-        self.node = RunSupervisor(run_id=run_id, rate_hz=args.rate_hz, test=test, rig=args.rig,
-                                  n_posts=4 if args.rig == "seven_post" else 1, node_timeout_s=SUPERVISOR_TIMEOUT_S,
-                                  timing=args.timing)
-
-    def _on_signal(self, signum, _frame) -> None:
-        self.signal = self.signal or signum
-
-    def spin(self, seconds: float) -> None:
-        self.rclpy.spin_once(self.node, timeout_sec=seconds)
-
-    def close(self) -> None:
-        self.node.destroy_node()
-        self.rclpy.try_shutdown()
-
-
 _progress = Progress("bringup")   # main() sets it from --quiet / --verbose
 
 
 def _say(text: str) -> None:
     _progress.phase(text)
-
-
-def start_nodes(nodes: list[NodeProcess], params_file: str) -> None:
-    from aero_rig_nodes.nodes.lifecycle import SUPERVISOR_PID_ENV
-
-    env = dict(os.environ, **{SUPERVISOR_PID_ENV: str(os.getpid())})
-    # A node's maths is small matrices on one thread; OpenBLAS's own worker threads would only
-    # spin beside it (measured: 10 % of a 7-post run's CPU). The user's setting wins.
-    env.setdefault("OPENBLAS_NUM_THREADS", "1")
-    for node in nodes:
-        _say(" ".join(node.argv(params_file)))
-        node.start(params_file, env)
-
-
-def early_exits(nodes: list[NodeProcess]) -> dict[str, int | None]:
-    return {n.node_name: n.proc.returncode for n in nodes
-            if n.proc is not None and not n.stopped_by_us and n.proc.poll() is not None}
-
-
-def _exit_text(nodes: list[NodeProcess], dead: dict[str, int | None], when: str) -> str:
-    """'quarter_car_plant exited while starting (code 2: error: parameter ...)'."""
-    by_name = {n.node_name: n for n in nodes}
-    parts = []
-    for name, code in dead.items():
-        time.sleep(0.05)  # let the relay thread catch the last line
-        err = by_name[name].last_error
-        parts.append(f"{name} exited {when} (code {code}{': ' + err if err else ''})")
-    return "; ".join(parts)
-
-
-def stop_node(node: NodeProcess, timeout_s: float = STOP_TIMEOUT_S, spin=None) -> int | None:
-    """SIGINT, wait (spinning ``spin`` meanwhile: the heartbeat goes on), SIGKILL after ``timeout_s``."""
-    return stop_nodes([node], timeout_s, spin)[node.node_name]
-
-
-def stop_nodes(nodes: list[NodeProcess], timeout_s: float = STOP_TIMEOUT_S, spin=None) -> dict[str, int | None]:
-    """``stop_node`` for all at once: SIGINT to each, then one wait (each node's shutdown, its
-    last messages acknowledged and its DDS participant gone, takes ~0.5 s: nine in a row were
-    4-5 s of every run). Exit codes by node name (None: never started)."""
-    running = [n for n in nodes if n.proc is not None and n.proc.poll() is None]
-    for node in running:
-        node.stopped_by_us = True
-        os.kill(node.proc.pid, signal.SIGINT)
-    end = time.monotonic() + timeout_s
-    while any(n.proc.poll() is None for n in running) and time.monotonic() < end:
-        if spin is not None:
-            spin(0.05)
-        else:
-            time.sleep(0.05)
-    for node in running:
-        if node.proc.poll() is None:
-            os.kill(node.proc.pid, signal.SIGKILL)
-        node.proc.wait()
-    return {n.node_name: (None if n.proc is None else n.proc.returncode) for n in nodes}
-
-
-def wait_armed(station: Station, nodes: list[NodeProcess], args: argparse.Namespace) -> str | None:
-    """Spin until every node is up and heard; the reason if the run cannot start."""
-    names = [n.node_name for n in nodes]
-    limit_s = min(STARTUP_TIMEOUT_S, args.timeout)
-    end = time.monotonic() + limit_s
-    while not station.node.ready(names):
-        station.spin(0.05)
-        if station.signal:
-            return "signal"
-        dead = early_exits(nodes)
-        if dead:
-            station.node.add_fault("early_exit", _exit_text(nodes, dead, "while starting"))
-            return "config" if 2 in dead.values() else "early_exit"
-        if time.monotonic() > end:
-            missing = ", ".join(station.node.missing(names)) or "their events not heard"
-            station.node.add_fault("startup_timeout", f"nodes not up after {limit_s:.0f} s: {missing}")
-            return "startup_timeout"
-    return None
-
-
-def watch(station: Station, nodes: list[NodeProcess], args: argparse.Namespace) -> str:
-    """Spin until the run should end; why."""
-    started = time.monotonic()
-    sup = station.node
-    with _progress.bar("all nodes up: RUN", unit="tick") as bar:
-        return _watch(station, nodes, args, sup, started, bar)
-
-
-def _watch(station, nodes, args, sup, started: float, bar) -> str:
-    while True:
-        station.spin(0.05)
-        sup.check_own_stall()  # before anything else: a stall of ours explains what follows
-        if sup.ticks_planned:
-            bar.set_total(sup.ticks_planned)
-        bar.to(max(0, min(sup.last_tick, sup.ticks_planned or sup.last_tick)))
-        if station.signal:
-            return "signal"
-        outcome = sup.outcome()
-        if outcome:
-            return outcome
-        dead = early_exits(nodes)
-        if dead:
-            sup.add_fault("early_exit", _exit_text(nodes, dead, "early"))
-            return "early_exit"
-        if time.monotonic() - started > args.timeout:
-            sup.add_fault("timeout", f"the test did not end within --timeout {args.timeout:g} s "
-                                     f"(plant at tick {sup.last_tick} of {sup.ticks_planned})")
-            return "timeout"
-
-
-def finish(station: Station, nodes: list[NodeProcess], args: argparse.Namespace):
-    """STOP, stop the nodes, hand the summary to the recorder; the summary as stored."""
-    from aero_rig_nodes.run import decide
-
-    sup = station.node
-    sup.stop()
-    ended_early = early_exits(nodes)
-    for _ in range(4):  # let the last ticks and events arrive
-        station.spin(0.05)
-    codes = stop_nodes([n for n in nodes if n.executable != "bag_logger"], spin=station.spin)
-    aborted = signal.Signals(station.signal).name if station.signal else None
-    summary = sup.summary(exit_codes=codes, aborted_by=aborted, early_exits=ended_early)
-    logger = next((n for n in nodes if n.executable == "bag_logger"), None)
-    if logger is None or logger.proc is None:
-        return summary
-    if logger.proc.poll() is not None:
-        # The recorder stopped before the run ended: the bag's own summary says 'incomplete';
-        # ours says why (it is the run's story; the bag is not a passed run either way).
-        return summary
-    sup.publish_summary(summary)
-    sup.summary_pub.wait_for_all_acked(_duration(2.0))
-    code = stop_node(logger, spin=station.spin)
-    stored = _stored_summary(args.bag)
-    if stored is None or stored.verdict == "incomplete":
-        # No summary, or the recorder's own 'incomplete' (it gave up on the supervisor, e.g. one
-        # stopped for longer than the nodes wait, before ours reached it): the bag is not a
-        # passed run either way, and ours is the run's story.
-        if stored is None or summary.passed:
-            summary.faults.append(_recorder_fault(sup, code, stored))
-        summary.exit_codes["bag_logger"] = code
-        return decide(summary, aborted_by=aborted, early_exits=ended_early)
-    stored.exit_codes["bag_logger"] = code
-    if code not in (0, None) and stored.passed:
-        decide(stored)
-    return stored
-
-
-def _duration(seconds: float):
-    from rclpy.duration import Duration
-
-    return Duration(seconds=seconds)
-
-
-def _stored_summary(bag: str):
-    from aero_rig_nodes.bagio import read_run_summary
-
-    try:
-        return read_run_summary(bag)
-    except Exception:
-        return None
-
-
-def _recorder_fault(sup, code, stored=None):
-    from aero_rig_msgs.msg import RigEvent
-
-    from aero_rig_nodes.run import Incident
-
-    what = "no run summary" if stored is None else f"the recorder's own verdict ({stored.reason})"
-    return Incident(RigEvent.SEVERITY_FAULT, "recorder_failed", "/bag_logger",
-                    f"the bag holds {what}, not the supervisor's (recorder exit code {code})")
 
 
 def describe_test(args: argparse.Namespace) -> str:
@@ -453,11 +186,11 @@ def run(args: argparse.Namespace, params_file: str) -> int:
                   f"{busy}; stop it or use another ROS_DOMAIN_ID", file=sys.stderr)
             return 2
         _say(f"run {run_id}: {describe_test(args)}")
-        start_nodes(nodes, params_file)
+        start_nodes(nodes, params_file, _say, _progress.lines)
         why = wait_armed(station, nodes, args)
         if why is None:
             station.node.start()
-            why = watch(station, nodes, args)
+            why = watch(station, nodes, args, _progress)
         summary = finish(station, nodes, args)
     finally:
         stop_nodes(nodes, timeout_s=5.0)  # whatever happened above, nothing is left running

@@ -126,7 +126,7 @@ def seven_post_report(bags: dict[str, Path], out: Path, progress) -> dict:
 
 def quarter_car_report(bags: dict[str, Path], out: Path, progress) -> dict:
     from aero_rig_nodes.analysis.report import write_report
-    from aero_rig_nodes.cli.rig_report import load_input
+    from aero_rig_nodes.records import load_input
     from aero_rig_nodes.physics.params import RigParams
     rig = RigParams.paper()
     records = [load_input(path, rig) for path in bags.values()]

@@ -8,7 +8,7 @@
 
 RECORD is a CSV following the measured-data contract (``analysis.measured``) or a
 rosbag2 folder recorded by the rig (``/corner_state`` and, with aero, ``/aero_load``),
-converted to that contract by ``analysis.from_bag`` (``rig_report.load_input``).
+converted to that contract by ``analysis.from_bag`` (``records.load_input``).
 Models are simulated with the record's aero loop: a rig bag's is the node graph's
 sampled loop, a CSV's the continuous one; ``--aero-loop`` says otherwise. The road
 between samples: a rig bag's is held over each tick (its posts hold it), a CSV's goes through
@@ -128,7 +128,7 @@ def _run(args: argparse.Namespace) -> int:
         from aero_rig_nodes.analysis.discrepancy.report import (summary_text, to_json_dict, write_corrected_params,
                                                                 write_json)
         from aero_rig_nodes.analysis.measured import load_csv
-        from aero_rig_nodes.cli.rig_report import load_input
+        from aero_rig_nodes.records import load_input
         path = Path(args.input)
         record = load_input(path, rig, allow_failed=args.allow_failed) if path.is_dir() else load_csv(path)
         if not 0.2 <= args.fit_fraction <= 0.9:

@@ -69,7 +69,7 @@ def section_parameters(rig: RigParams) -> str:
             ["k_r = c / 2U (k = k_r omega)", f"{reduced_time_s(w) * 1e3:.3f} ms"],
             ["wake-lag poles of C(s), k<=0.5 set (a_i / k_r)",
              f"{0.045 / reduced_time_s(w):.2f} and {0.30 / reduced_time_s(w):.2f} rad/s"],
-            ["body mode with aero (f_n, zeta)",
+            ["body mode with aero (abs(lambda)/2pi, zeta)",
              f"{f_body:.3f} Hz, {z_body:.4f} (k = {reduced_frequency(f_body, w).item():.4f})"],
             ["steady downforce D0 = 1/2 rho U^2 c span CL",
              f"{steady_downforce_N(w):.2f} N (CL = {w.lift_coefficient:g})"],
@@ -367,6 +367,10 @@ def _car_parameters(cfg: VehicleConfig) -> str:
                 "static tyre load N"], rows), ""])
 
 
+def _undamped(mode) -> str:
+    return "-" if mode.undamped_freq_hz != mode.undamped_freq_hz else f"{mode.undamped_freq_hz:.3f}"
+
+
 def _car_modes(cfg: VehicleConfig) -> str:
     table = checks.mode_table(cfg)
     labels = list(dict.fromkeys(m.label for aero in table.values() for m in aero))
@@ -375,11 +379,14 @@ def _car_modes(cfg: VehicleConfig) -> str:
         cells = []
         for aero in ("none", "quasi_steady", "transient"):
             found = [m for m in table[aero] if m.label == label]
-            cells.append(" / ".join(f"{m.freq_hz:.3f} Hz, {m.damping_ratio:.3f}" for m in found) or "-")
+            cells.append(" / ".join(f"{m.freq_hz:.3f} Hz ({_undamped(m)}), {m.damping_ratio:.3f}" for m in found)
+                         or "-")
         rows.append([label] + cells)
     return "\n".join([
-        "Modes (oscillatory; natural frequency, damping ratio), labelled by kinetic-energy participation; "
-        "aero 'quasi-steady' is C(k) = 1, 'transient' the Jones C(s) of the config:", "",
+        "Modes (oscillatory): abs(lambda)/2pi of the damped eigenvalue (in brackets the undamped frequency of "
+        "the same shape, '-' where the dampers make the mode), damping ratio; labelled by kinetic-energy "
+        "participation, one mode per body label; aero 'quasi-steady' is C(k) = 1, 'transient' the Jones C(s) "
+        "of the config:", "",
         _table(["mode", "no aero", "quasi-steady aero", "transient aero"], rows), ""])
 
 

@@ -21,7 +21,7 @@ study file or folder, or a scheduler that cannot be reached (one line, before an
 runs); 130 / 143 stopped by SIGINT / SIGTERM (run it again to resume).
 
 ``verify`` re-runs the best ``--cases`` of each aero model (by the study's first objective)
-on the rig's node graph in this process (lockstep, ideal posts: ``nodes.study_graph``) and
+on the rig's node graph in this process (lockstep, ideal posts: ``apps.study_graph``) and
 compares the objectives the graph measures; it writes verify.json and exits 1 when any
 differs by more than ``--tolerance`` (relative).
 """
@@ -115,7 +115,7 @@ def _verify(args: argparse.Namespace) -> int:
 
     from aero_rig_nodes.analysis.study import read_results, study_from_dict
     from aero_rig_nodes.analysis.study.cases import OK
-    from aero_rig_nodes.nodes.study_graph import GRAPH_OBJECTIVES, compare, graph_case
+    from aero_rig_nodes.apps.study_graph import GRAPH_OBJECTIVES, compare, graph_case
 
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     out = Path(args.dir)

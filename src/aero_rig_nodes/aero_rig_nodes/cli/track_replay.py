@@ -105,7 +105,7 @@ def _rig(args: argparse.Namespace, params):
     nonlinear = not args.linear_plant
     if args.offline:
         return OfflineRig(params, nonlinear=nonlinear)
-    from aero_rig_nodes.nodes.replay_rig import GraphRig, ProcessRig
+    from aero_rig_nodes.apps.replay_rig import GraphRig, ProcessRig
     from aero_rig_nodes.nodes.vehicle_params import car_param_specs
 
     if args.processes:
@@ -123,7 +123,7 @@ def _replay(args: argparse.Namespace, say) -> int:
 
     params = _car(args.params)
     if Path(args.track).is_dir():   # a recorded rig run: reproduce it from its bag
-        from aero_rig_nodes.nodes.replay_rig import track_record_from_bag
+        from aero_rig_nodes.apps.replay_rig import track_record_from_bag
         record = track_record_from_bag(args.track, params)
     else:
         record = read_track_record(args.track)

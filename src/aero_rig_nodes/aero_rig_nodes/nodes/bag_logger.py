@@ -46,6 +46,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.serialization import deserialize_message, serialize_message
 
 from aero_rig_nodes.bagio import COMPRESSIONS, BagError, BagWriter
+from aero_rig_nodes.bagio.constants import PARAMS_KEY
 from aero_rig_nodes.nodes.cdr import FixedLayout
 from aero_rig_nodes.nodes import declarations
 from aero_rig_nodes.nodes.common import (
@@ -75,7 +76,6 @@ TICK_LAYOUTS = {
     "aero_rig_msgs/msg/AeroLoad": (FixedLayout(AeroLoad), "loader"),
 }
 EVENT_TYPE = "aero_rig_msgs/msg/RigEvent"
-PARAMS_KEY = "aero_rig.params"  # custom_data: the run's params file (YAML text)
 
 PARAMS = declarations.BAG_LOGGER_PARAMS
 

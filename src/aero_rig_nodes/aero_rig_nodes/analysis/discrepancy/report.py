@@ -36,7 +36,7 @@ from scipy import stats
 
 from ...physics.effects import REGISTRY, EffectSet, write_params_yaml
 from ...physics.effects.parameter_errors import ParameterErrorEffect
-from .identify import Identification, ModelFit, corrected_model, describe_aero_loop, describe_input
+from .problem import Identification, ModelFit, corrected_model, describe_aero_loop, describe_input
 from .residual import ChannelResidual, nrmse, rms
 
 __all__ = ["to_json_dict", "write_json", "summary_text", "write_corrected_params", "signature", "CI_Z"]

@@ -105,7 +105,7 @@ class RigRun:
 
 
 class Rig(Protocol):
-    """A rig to run drives on: the node graph (``nodes.replay_rig``) or the core's loop (``rigs``)."""
+    """A rig to run drives on: the node graph (``apps.replay_rig``) or the core's loop (``rigs``)."""
 
     description: str
 

@@ -4,7 +4,7 @@
 stepped exactly as the node graph steps them (ideal posts): for tests of the iteration
 itself and quick studies; the report says the runs were offline. ``channels_from_bag_arrays``
 turns a rig bag's corner, chassis and aero-load messages into the same channels, row k
-the car at tick k, so a replay through the node graph (``nodes.replay_rig``) reads its
+the car at tick k, so a replay through the node graph (``apps.replay_rig``) reads its
 bags with it.
 """
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The track record: what the car's logger recorded on track, the targets of a replay.
 
-CSV contract (README "Track-record CSV contract"): a header row, comma separated, SI
+CSV contract (docs/track_replay.md, "Track-record CSV contract"): a header row, comma separated, SI
 units, one row per sample at a constant rate (every step within 0.1 % of the median).
 
     required: time_s, speed_mps, and the four corners (fl, fr, rl, rr) of at least one of

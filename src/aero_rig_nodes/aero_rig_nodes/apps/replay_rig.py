@@ -77,7 +77,7 @@ class GraphRig:
         import rclpy
         from rclpy.signals import SignalHandlerOptions
 
-        from aero_rig_nodes.nodes.graph import RigGraph
+        from aero_rig_nodes.apps.graph import RigGraph
 
         n, bag = drive.time_s.size, folder / "bag"
         test = replay_test(drive)

@@ -27,7 +27,7 @@ from pathlib import Path
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
-from aero_rig_nodes.cli.ros2_graph import _Graph, _import_type  # noqa: E402
+from aero_rig_nodes.ros2cli.graph import _Graph, _import_type  # noqa: E402
 
 
 def _executables(package: str) -> list[str]:
@@ -209,7 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
     nlist = node.add_parser("list")
     nlist.add_argument("--spin-time", type=float, default=1.5, help="discovery wait, s")
     nlist.set_defaults(func=cmd_node_list)
-    from aero_rig_nodes.cli import ros2_graph_verbs as graph_verbs
+    from aero_rig_nodes.ros2cli import graph_verbs
 
     ninfo = node.add_parser("info")
     ninfo.add_argument("node", help="e.g. /road_post")
@@ -223,7 +223,7 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("type", help="<package>/msg/<Type>")
     show.set_defaults(func=cmd_interface)
 
-    from aero_rig_nodes.cli import ros2_bag
+    from aero_rig_nodes.ros2cli import bag as ros2_bag
 
     ros2_bag.add_parsers(verbs)
     return parser

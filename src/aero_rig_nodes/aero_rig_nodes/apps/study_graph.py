@@ -48,7 +48,7 @@ def graph_case(spec: StudySpec, values: Mapping[str, float], aero: str, *, timeo
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
-    from aero_rig_nodes.nodes.graph import RigGraph
+    from aero_rig_nodes.apps.graph import RigGraph
 
     shared, post = graph_parameters(spec, values, aero)
     n = int(round(spec.test.duration_s * spec.rate_hz))

@@ -1,6 +1,6 @@
 """The ros2 stand-in's verbs that talk to running nodes: param, topic hz/info/pub, node info.
 
-Each opens one short-lived node (``ros2_graph._Graph``), waits for discovery and asks
+Each opens one short-lived node (``graph._Graph``), waits for discovery and asks
 the graph or the node's parameter services (``rclpy.parameter_client``), printing what
 ros2cli prints where that is useful. Differences, on purpose: a refused ``param set`` exits 1
 (ros2cli exits 0), ``param set`` of a whole number on a double parameter sends a double (the
@@ -25,7 +25,7 @@ _TYPE_WORDS = {1: ("Boolean", "bool_value"), 2: ("Integer", "integer_value"), 3:
 
 
 def _graph(spin_s: float):
-    from aero_rig_nodes.cli.ros2_graph import _Graph
+    from aero_rig_nodes.ros2cli.graph import _Graph
 
     return _Graph(spin_s)
 
@@ -115,10 +115,28 @@ def _topic_type(graph, topic: str, timeout_s: float) -> str | None:
     return None
 
 
+# A query about one name waits this much longer for it (there is no daemon whose cache would
+# know it already: on a loaded machine discovery can take seconds more than --spin-time).
+NAME_WAIT_S = 5.0
+
+
+def _settled(graph, read, wait_s: float = NAME_WAIT_S, quiet_s: float = 0.5):
+    """Spin until ``read()`` is truthy and has not changed for ``quiet_s`` (its endpoints are
+    still being discovered until then), at most ``wait_s``; its last value."""
+    deadline = time.monotonic() + wait_s
+    value, since = read(), time.monotonic()
+    while time.monotonic() < deadline and not (value and time.monotonic() - since >= quiet_s):
+        graph._spin(0.1)
+        now = read()
+        if now != value:
+            value, since = now, time.monotonic()
+    return value
+
+
 def cmd_topic_info(args: argparse.Namespace) -> int:
     graph = _graph(args.spin_time)
     try:
-        msgtype = _topic_type(graph, args.topic, 0.1)
+        msgtype = _topic_type(graph, args.topic, NAME_WAIT_S)
         if msgtype is None:
             print(f"Unknown topic '{args.topic}'", file=sys.stderr)
             return 1
@@ -134,7 +152,7 @@ def cmd_topic_hz(args: argparse.Namespace) -> int:
     import numpy as np
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-    from aero_rig_nodes.cli.ros2_graph import _import_type
+    from aero_rig_nodes.ros2cli.graph import _import_type
 
     graph = _graph(0.0)
     try:
@@ -178,7 +196,7 @@ def _fill(msg, values: dict[str, Any], where: str = "") -> None:
 
 
 def cmd_topic_pub(args: argparse.Namespace) -> int:
-    from aero_rig_nodes.cli.ros2_graph import _import_type
+    from aero_rig_nodes.ros2cli.graph import _import_type
 
     try:
         cls = _import_type(args.type)
@@ -207,15 +225,20 @@ def cmd_node_info(args: argparse.Namespace) -> int:
     try:
         ns, _, name = args.node.rpartition("/")
         ns = ns or "/"
-        known = {(n, s) for n, s in graph.node.get_node_names_and_namespaces()}
-        if (name, ns) not in known:
-            print(f"Unable to find node '{args.node}'", file=sys.stderr)
-            return 1
         node = graph.node
-        sections = (("Subscribers", node.get_subscriber_names_and_types_by_node(name, ns)),
+
+        def endpoints():
+            if (name, ns) not in set(node.get_node_names_and_namespaces()):
+                return None
+            return (("Subscribers", node.get_subscriber_names_and_types_by_node(name, ns)),
                     ("Publishers", node.get_publisher_names_and_types_by_node(name, ns)),
                     ("Service Servers", node.get_service_names_and_types_by_node(name, ns)),
                     ("Service Clients", node.get_client_names_and_types_by_node(name, ns)))
+
+        sections = _settled(graph, endpoints)
+        if sections is None:
+            print(f"Unable to find node '{args.node}'", file=sys.stderr)
+            return 1
         print(args.node)
         for title, items in sections:
             print(f"  {title}:")

@@ -50,7 +50,7 @@ class _Player:
         from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
 
-        from aero_rig_nodes.cli.ros2_graph import _import_type
+        from aero_rig_nodes.ros2cli.graph import _import_type
 
         self.rclpy = rclpy
         rclpy.init(args=None)

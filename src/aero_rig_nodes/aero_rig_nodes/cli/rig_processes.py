@@ -1,0 +1,112 @@
+"""The rig's node processes as bringup runs them: each node its own ``ros2 run`` process
+with the run's parameters, its stderr relayed, early exits noticed, all stopped together
+(SIGINT, then SIGKILL after a timeout), by PID."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+
+__all__ = ["PACKAGE", "STOP_TIMEOUT_S", "NodeProcess", "start_nodes", "early_exits", "exit_text", "stop_node",
+           "stop_nodes"]
+
+PACKAGE = "aero_rig_nodes"
+STOP_TIMEOUT_S = 15.0        # per node, after SIGINT, before SIGKILL
+
+
+@dataclass
+class NodeProcess:
+    executable: str
+    params: list[str] = field(default_factory=list)
+    name: str = ""                  # the node name, when it is not the executable's
+    proc: subprocess.Popen | None = None
+    stopped_by_us: bool = False
+    last_error: str | None = None   # the node's last 'error: ...' line on stderr
+
+    def start(self, params_file: str, env: dict[str, str], show_info: bool = True) -> None:
+        """Start the process; its stderr is passed through (its INFO/DEBUG log only with
+        ``show_info``) and its error lines remembered."""
+        self.proc = subprocess.Popen(self.argv(params_file), start_new_session=True, env=env,
+                                     stderr=subprocess.PIPE, text=True, errors="replace")
+        threading.Thread(target=self._relay, args=(show_info,), daemon=True).start()
+
+    def _relay(self, show_info: bool) -> None:
+        for line in self.proc.stderr:
+            if line.startswith("error:"):
+                self.last_error = line.strip()
+            if show_info or not line.startswith(("[INFO]", "[DEBUG]")):
+                sys.stderr.write(line)
+        sys.stderr.flush()
+
+    @property
+    def node_name(self) -> str:
+        return self.name or self.executable
+
+    def argv(self, params_file: str | None) -> list[str]:
+        args = ["ros2", "run", PACKAGE, self.executable, "--ros-args"]
+        if self.name and self.name != self.executable:
+            args += ["-r", f"__node:={self.name}"]
+        if params_file:
+            args += ["--params-file", params_file]
+        for p in self.params:
+            args += ["-p", p]
+        return args
+
+
+def start_nodes(nodes: list[NodeProcess], params_file: str, say=lambda _text: None, show_info: bool = True) -> None:
+    """Start every node (``say`` gets each command line), supervised by this process."""
+    from aero_rig_nodes.nodes.lifecycle import SUPERVISOR_PID_ENV
+
+    env = dict(os.environ, **{SUPERVISOR_PID_ENV: str(os.getpid())})
+    # A node's maths is small matrices on one thread; OpenBLAS's own worker threads would only
+    # spin beside it (measured: 10 % of a 7-post run's CPU). The user's setting wins.
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
+    for node in nodes:
+        say(" ".join(node.argv(params_file)))
+        node.start(params_file, env, show_info)
+
+
+def early_exits(nodes: list[NodeProcess]) -> dict[str, int | None]:
+    return {n.node_name: n.proc.returncode for n in nodes
+            if n.proc is not None and not n.stopped_by_us and n.proc.poll() is not None}
+
+
+def exit_text(nodes: list[NodeProcess], dead: dict[str, int | None], when: str) -> str:
+    """'quarter_car_plant exited while starting (code 2: error: parameter ...)'."""
+    by_name = {n.node_name: n for n in nodes}
+    parts = []
+    for name, code in dead.items():
+        time.sleep(0.05)  # let the relay thread catch the last line
+        err = by_name[name].last_error
+        parts.append(f"{name} exited {when} (code {code}{': ' + err if err else ''})")
+    return "; ".join(parts)
+
+
+def stop_node(node: NodeProcess, timeout_s: float = STOP_TIMEOUT_S, spin=None) -> int | None:
+    """SIGINT, wait (spinning ``spin`` meanwhile: the heartbeat goes on), SIGKILL after ``timeout_s``."""
+    return stop_nodes([node], timeout_s, spin)[node.node_name]
+
+
+def stop_nodes(nodes: list[NodeProcess], timeout_s: float = STOP_TIMEOUT_S, spin=None) -> dict[str, int | None]:
+    """``stop_node`` for all at once: SIGINT to each, then one wait (each node's shutdown, its
+    last messages acknowledged and its DDS participant gone, takes ~0.5 s: nine in a row were
+    4-5 s of every run). Exit codes by node name (None: never started)."""
+    running = [n for n in nodes if n.proc is not None and n.proc.poll() is None]
+    for node in running:
+        node.stopped_by_us = True
+        os.kill(node.proc.pid, signal.SIGINT)
+    end = time.monotonic() + timeout_s
+    while any(n.proc.poll() is None for n in running) and time.monotonic() < end:
+        if spin is not None:
+            spin(0.05)
+        else:
+            time.sleep(0.05)
+    for node in running:
+        if node.proc.poll() is None:
+            os.kill(node.proc.pid, signal.SIGKILL)
+        node.proc.wait()
+    return {n.node_name: (None if n.proc is None else n.proc.returncode) for n in nodes}
