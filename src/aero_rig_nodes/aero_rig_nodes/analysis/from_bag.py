@@ -44,7 +44,6 @@ overlap) is a ``BagDataError`` naming the bag and the problem.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 
 import control
 import numpy as np
@@ -73,17 +72,13 @@ FIELDS = {
 MODE_HOLD = 1  # PostState.MODE_HOLD
 
 
-@dataclass
-class _Columns:
-    """Preallocated columns of one topic, filled batch by batch."""
+class Columns:
+    """Preallocated columns of one topic, filled batch by batch (``small``: the uint8 id fields)."""
 
-    data: dict[str, np.ndarray]
-    filled: int = 0
-
-    @classmethod
-    def empty(cls, fields: tuple[str, ...], count: int) -> "_Columns":
-        return cls({name: np.empty(count, np.int64 if name == "stamp_ns" else
-                                   np.uint8 if name in ("corner", "mode") else np.float64) for name in fields})
+    def __init__(self, fields: tuple[str, ...], count: int, small=("corner", "mode")) -> None:
+        self.data = {name: np.empty(count, np.int64 if name == "stamp_ns" else
+                                    np.uint8 if name in small else np.float64) for name in fields}
+        self.filled = 0
 
     def add(self, batch: np.ndarray, topic: str, source: str) -> None:
         end = self.filled + len(batch)
@@ -124,7 +119,7 @@ class BagRecordBuilder:
             have = ", ".join(f"{t} ({n})" for t, n in sorted(counts.items())) or "none"
             raise BagDataError(f"{source}: has no {', '.join(missing)} topic, which the analysis needs "
                                f"(topics: {have})")
-        self._columns = {t: _Columns.empty(FIELDS[t], int(counts[t])) for t in USED_TOPICS if t in counts}
+        self._columns = {t: Columns(FIELDS[t], int(counts[t])) for t in USED_TOPICS if t in counts}
 
     @property
     def topics(self) -> list[str]:

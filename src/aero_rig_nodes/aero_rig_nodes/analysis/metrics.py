@@ -47,8 +47,15 @@ def _as_dict(obj) -> dict[str, float]:
     return {k: (float(v) if not isinstance(v, int) else v) for k, v in asdict(obj).items()}
 
 
+class _Metrics:
+    """A metrics record: its fields as a dict of floats (JSON-ready)."""
+
+    def as_dict(self) -> dict[str, float]:
+        return _as_dict(self)
+
+
 @dataclass(frozen=True)
-class RideMetrics:
+class RideMetrics(_Metrics):
     sprung_rms_m: float
     sprung_peak_to_peak_m: float
     sprung_acc_rms_mps2: float  # NaN without a sprung_acc_mps2 channel
@@ -56,12 +63,9 @@ class RideMetrics:
     suspension_max_compression_m: float
     suspension_max_extension_m: float
 
-    def as_dict(self) -> dict[str, float]:
-        return _as_dict(self)
-
 
 @dataclass(frozen=True)
-class GripMetrics:
+class GripMetrics(_Metrics):
     static_load_N: float
     load_variation_rms_N: float
     dynamic_load_coefficient: float
@@ -72,21 +76,15 @@ class GripMetrics:
     lift_off_fraction: float
     lift_off_events: int
 
-    def as_dict(self) -> dict[str, float]:
-        return _as_dict(self)
-
 
 @dataclass(frozen=True)
-class AeroMetrics:
+class AeroMetrics(_Metrics):
     mean_N: float
     variation_rms_N: float
     min_N: float
     max_N: float
     peak_to_peak_N: float
     relative_variation: float  # variation RMS / |mean|
-
-    def as_dict(self) -> dict[str, float]:
-        return _as_dict(self)
 
 
 def ride_metrics(record: MeasuredRecord) -> RideMetrics:

@@ -21,7 +21,6 @@ force (``record.meta["aero"]`` for a bag, an ``aero_force_N`` column for a CSV).
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
@@ -39,6 +38,7 @@ from .measured import MeasuredRecord
 from .metrics import (DEFAULT_THRESHOLD_FRACTION, aero_metrics, grip_metrics, ride_metrics, step_index,
                       step_metrics_of, tire_compression_of, total_tire_load_N)
 from .segments import Segment, find_segments, first_step, main_excitation
+from .report_files import write_summary
 
 __all__ = ["RunAnalysis", "analyse_run", "write_report"]
 
@@ -283,13 +283,4 @@ def write_report(records: Sequence[MeasuredRecord], out_dir: str | Path, labels:
     if len(runs) == 2:
         summary["differences"] = _clean(_differences(*summary["runs"]))
     summary["headline"] = headline(summary)
-    # A run the supervisor did not pass is analysed only on request, and every report says so first.
-    warnings = [str(r.meta["run_banner"]) for r in records if r.meta.get("run_banner")]
-    summary["verdicts"] = {label: r.meta.get("run_verdict") for label, r in zip(labels, records)}
-    if warnings:
-        summary["warnings"] = warnings
-        summary["headline"] = warnings + summary["headline"]
-    (out / "summary.md").write_text(summary_markdown(summary), encoding="utf-8")
-    (out / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False), encoding="utf-8")
-    say(f"report written to {out}")
-    return summary
+    return write_summary(out, summary, records, labels, summary_markdown, say)

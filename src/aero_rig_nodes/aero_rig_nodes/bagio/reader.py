@@ -1,5 +1,8 @@
 """BagReader: a rosbag2 MCAP bag into per-topic numpy structured arrays or DataFrames.
 
+Over 400 lines because one reader covers the strict and the recovering read (a killed
+recording up to its last complete chunk), each error named by file and problem.
+
 rosbags opens and validates the bag (metadata.yaml, storage files, MCAP summary);
 then each chunk is read as one block and each channel's messages in it decode in a
 few numpy operations (see ``layout``). Memory beyond the result is one chunk and its

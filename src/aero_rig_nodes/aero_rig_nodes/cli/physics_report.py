@@ -1,5 +1,8 @@
 """``physics_report``: reproduce the paper's numbers from its own equations, and the full car.
 
+Long (~520 lines) because it is the one place that writes every table of the report in
+markdown; each section is its own short function, the numbers all come from ``physics``.
+
 Writes ``report.md`` and PNG plots to ``--out`` (default ``docs/physics_report``)
 and prints the markdown. All maths is in ``aero_rig_nodes.physics`` (the full car's
 in ``physics.vehicle``, its report numbers in ``physics.vehicle.checks``); this file

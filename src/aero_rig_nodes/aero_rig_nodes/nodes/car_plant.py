@@ -149,18 +149,8 @@ class CarPlant(RigNode):
     # cannot belong to this run's next ticks fills nothing.
     def _on_post(self, raw: bytes) -> None:
         msg = POST.decode(raw)
-        if not self.run.mine(msg.run_id):
-            return
         i = msg.corner
-        if i >= self.n_corners:
-            self.post_guard.reject(f"post_state of corner {i} (this car has {self.n_corners})", msg.seq,
-                                   self.events, lambda: view_time(msg))
-            return
-        if self.realtime:
-            self.posts[i].make_room(msg.seq)
-        refused = self.posts[i].refusal(msg.seq)
-        if refused:
-            self.post_guard.reject(f"post_state corner {i}: {refused}", msg.seq, self.events, lambda: view_time(msg))
+        if not self._admitted(msg, i, self.n_corners, self.posts, self.post_guard, "post_state", "corner"):
             return
         if self.post_guard.accept(msg, self.events, lambda: view_time(msg)):
             self.held_road_m[i], self.held_road_vel_mps[i] = msg.displacement_m, msg.velocity_mps
@@ -169,23 +159,30 @@ class CarPlant(RigNode):
 
     def _on_aero(self, raw: bytes) -> None:
         msg = AERO.decode(raw)
-        if not self.run.mine(msg.run_id):
-            return
         j = msg.loader
-        if j >= self.n_loaders:
-            self.aero_guard.reject(f"aero_load of loader {j} (this car has {self.n_loaders})", msg.seq,
-                                   self.events, lambda: view_time(msg))
-            return
-        if self.realtime:
-            self.loads[j].make_room(msg.seq)
-        refused = self.loads[j].refusal(msg.seq)
-        if refused:
-            self.aero_guard.reject(f"aero_load loader {j}: {refused}", msg.seq, self.events, lambda: view_time(msg))
+        if not self._admitted(msg, j, self.n_loaders, self.loads, self.aero_guard, "aero_load", "loader"):
             return
         if self.aero_guard.accept(msg, self.events, lambda: view_time(msg)):
             self.held_force_n[j] = msg.delivered_force_n - self.trim_load_N[j]
         self.loads[j].put(msg.seq, self.held_force_n[j])
         self._advance()
+
+    def _admitted(self, msg, i: int, count: int, buffers, guard, topic: str, kind: str) -> bool:
+        """Whether a tick input of this run may fill tick ``msg.seq`` of its corner or loader ``i``:
+        not one this car does not have, not a tick outside the input window; a refusal is reported."""
+        if not self.run.mine(msg.run_id):
+            return False
+        if i >= count:
+            guard.reject(f"{topic} of {kind} {i} (this car has {count})", msg.seq, self.events,
+                         lambda: view_time(msg))
+            return False
+        if self.realtime:
+            buffers[i].make_room(msg.seq)
+        refused = buffers[i].refusal(msg.seq)
+        if refused:
+            guard.reject(f"{topic} {kind} {i}: {refused}", msg.seq, self.events, lambda: view_time(msg))
+            return False
+        return True
 
     def _on_event(self, msg: RigEvent) -> None:
         if msg.run_id == self.run.run_id and msg.code == "profile_complete":

@@ -1,5 +1,8 @@
 """Road-post drive signals and the post actuator: what a wheel post does to a tyre.
 
+Just over 400 lines: the signal generators (step, sine, sweeps, ISO 8608 roads on two
+correlated tracks) and the actuator model belong together (a post is both).
+
 Profiles are functions of the tick index (t = k * dt) so a lockstep run is the same
 whatever the machine speed. All displacements in m, positive up, from the rig's zero.
 

@@ -34,6 +34,7 @@ import numpy as np
 from aero_rig_nodes.physics.vehicle import VehicleConfig
 
 from ..errors import BagDataError
+from ..from_bag import Columns
 from ..stamps import NS, check_unique, overlap, sorted_by_stamp, tick_of
 from .model import CarModel
 from .record import CarRecord
@@ -90,30 +91,6 @@ def corners_in_bag(counts: Mapping[str, int], source: str = "") -> int:
                        "corner (quarter car) nor four (7-post rig) per tick")
 
 
-class _Columns:
-    """Preallocated columns of one topic, filled batch by batch."""
-
-    def __init__(self, fields: tuple[str, ...], count: int) -> None:
-        self.data = {name: np.empty(count, np.int64 if name == "stamp_ns" else
-                                    np.uint8 if name in SMALL else np.float64) for name in fields}
-        self.filled = 0
-
-    def add(self, batch: np.ndarray, topic: str, source: str) -> None:
-        end = self.filled + len(batch)
-        capacity = len(self.data["stamp_ns"])
-        if end > capacity:
-            raise BagDataError(f"{source}: {topic} has more messages than the bag's index counts ({capacity})")
-        for name, col in self.data.items():
-            if name not in batch.dtype.names:
-                raise BagDataError(f"{source}: {topic} has no field {name!r} (recorded with another message "
-                                   "definition?)")
-            col[self.filled:end] = batch[name]
-        self.filled = end
-
-    def view(self) -> dict[str, np.ndarray]:
-        return {name: col[:self.filled] for name, col in self.data.items()}
-
-
 class CarRecordBuilder:
     """Collect the 7-post topics' columns batch by batch, then build one ``CarRecord``.
 
@@ -132,7 +109,7 @@ class CarRecordBuilder:
             have = ", ".join(f"{t} ({n})" for t, n in sorted(counts.items())) or "none"
             raise BagDataError(f"{source}: has no {', '.join(missing)} topic, which the 7-post analysis needs "
                                f"(topics: {have})")
-        self._columns = {t: _Columns(FIELDS[t], int(counts[t])) for t in CAR_USED_TOPICS if t in counts}
+        self._columns = {t: Columns(FIELDS[t], int(counts[t]), SMALL) for t in CAR_USED_TOPICS if t in counts}
 
     @property
     def topics(self) -> list[str]:

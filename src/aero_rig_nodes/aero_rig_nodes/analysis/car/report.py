@@ -20,7 +20,6 @@ the loaders' aero model when the run had loaders, without aero when it had none.
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -38,6 +37,7 @@ from .model import CarModel
 from .results import CarReportOptions, CarRunAnalysis
 from .record import CORNER_NAMES, CarRecord
 from . import plots
+from ..report_files import write_summary
 
 __all__ = ["CarRunAnalysis", "CarReportOptions", "analyse_car_run", "write_car_report"]
 
@@ -253,12 +253,4 @@ def write_car_report(records: Sequence[CarRecord], out_dir: str | Path, labels: 
     if len(runs) == 2:
         summary["differences"] = _clean(differences(*summary["runs"]))
     summary["headline"] = car_headline(summary)
-    warnings = [str(r.meta["run_banner"]) for r in records if r.meta.get("run_banner")]
-    summary["verdicts"] = {label: r.meta.get("run_verdict") for label, r in zip(labels, records)}
-    if warnings:
-        summary["warnings"] = warnings
-        summary["headline"] = warnings + summary["headline"]
-    (out / "summary.md").write_text(car_summary_markdown(summary), encoding="utf-8")
-    (out / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False), encoding="utf-8")
-    say(f"report written to {out}")
-    return summary
+    return write_summary(out, summary, records, labels, car_summary_markdown, say)

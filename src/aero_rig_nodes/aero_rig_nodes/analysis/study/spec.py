@@ -1,5 +1,8 @@
 """A setup study as an engineer writes it: one YAML file, validated before any case runs.
 
+Over 400 lines because every key of the study file is validated here, with an error that
+names the key and the value; the schema is one place to read.
+
 ::
 
     name: quarter_car_damping

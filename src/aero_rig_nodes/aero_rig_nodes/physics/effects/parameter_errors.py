@@ -15,6 +15,10 @@ class ParameterErrorEffect(Effect):
 
     field: ClassVar[str] = ""
     relative_bounds: ClassVar[tuple[float, float]] = (-0.6, 1.5)
+    signal: ClassVar[str] = ""   # the ``Signals`` quantity the change multiplies (force = delta * signal)
+
+    def force(self, s: Signals, p: Mapping[str, float]) -> Forces:
+        return Forces(**{self.acts_on[0]: p[self.parameters[0].name] * getattr(s, self.signal)})
 
     def linear_terms(self, p: Mapping[str, float]) -> LinearTerms:
         return LinearTerms(quarter_car={self.field: p[self.parameters[0].name]})
@@ -35,64 +39,32 @@ class ParameterErrorEffect(Effect):
         return getattr(rig.quarter_car, self.field) + p[self.parameters[0].name]
 
 
-@register
-class SpringError(ParameterErrorEffect):
-    name = "spring_error"
-    description = "suspension spring rate differs from nominal"
-    field = "suspension_stiffness_Npm"
-    acts_on = ("suspension_N",)
-    parameters = (Parameter("delta_Npm", "N/m", -1e6, 1e6, 0.0, 100.0, "ks - ks_nominal"),)
-
-    def force(self, s: Signals, p: Mapping[str, float]) -> Forces:
-        return Forces(suspension_N=p["delta_Npm"] * s.suspension_compression_m)
+def _parameter_error(cls_name: str, name: str, description: str, field: str, acts_on: str, signal: str,
+                     parameter: Parameter, relative_bounds: tuple[float, float] | None = None) -> type:
+    """One parameter's error as a registered effect class (they differ only in these)."""
+    attrs = {"name": name, "description": description, "field": field, "acts_on": (acts_on,), "signal": signal,
+             "parameters": (parameter,), "__doc__": description, "__module__": __name__}
+    if relative_bounds is not None:
+        attrs["relative_bounds"] = relative_bounds
+    return register(type(cls_name, (ParameterErrorEffect,), attrs))
 
 
-@register
-class DamperError(ParameterErrorEffect):
-    name = "damper_error"
-    description = "suspension damping differs from nominal (symmetric)"
-    field = "suspension_damping_Nspm"
-    relative_bounds = (-1.0, 1.5)
-    acts_on = ("suspension_N",)
-    parameters = (Parameter("delta_Nspm", "N s/m", -1e5, 1e5, 0.0, 100.0, "cs - cs_nominal"),)
-
-    def force(self, s: Signals, p: Mapping[str, float]) -> Forces:
-        return Forces(suspension_N=p["delta_Nspm"] * s.suspension_velocity_mps)
-
-
-@register
-class TyreStiffnessError(ParameterErrorEffect):
-    name = "tire_stiffness_error"
-    description = "tyre stiffness differs from nominal"
-    field = "tire_stiffness_Npm"
-    acts_on = ("tire_N",)
-    parameters = (Parameter("delta_Npm", "N/m", -1e7, 1e7, 0.0, 1000.0, "ku - ku_nominal"),)
-
-    def force(self, s: Signals, p: Mapping[str, float]) -> Forces:
-        return Forces(tire_N=p["delta_Npm"] * s.tire_compression_m)
-
-
-@register
-class SprungMassError(ParameterErrorEffect):
-    name = "sprung_mass_error"
-    description = "sprung mass differs from nominal"
-    field = "sprung_mass_kg"
-    relative_bounds = (-0.5, 1.0)
-    acts_on = ("sprung_N",)
-    parameters = (Parameter("delta_kg", "kg", -1e4, 1e4, 0.0, 1.0, "ms - ms_nominal"),)
-
-    def force(self, s: Signals, p: Mapping[str, float]) -> Forces:
-        return Forces(sprung_N=p["delta_kg"] * s.sprung_acc_mps2)
-
-
-@register
-class UnsprungMassError(ParameterErrorEffect):
-    name = "unsprung_mass_error"
-    description = "unsprung mass differs from nominal"
-    field = "unsprung_mass_kg"
-    relative_bounds = (-0.5, 1.0)
-    acts_on = ("unsprung_N",)
-    parameters = (Parameter("delta_kg", "kg", -1e4, 1e4, 0.0, 0.2, "mu - mu_nominal"),)
-
-    def force(self, s: Signals, p: Mapping[str, float]) -> Forces:
-        return Forces(unsprung_N=p["delta_kg"] * s.unsprung_acc_mps2)
+# class name, effect name, what it says, the QuarterCarParams field, the force it adds and the
+# signal it multiplies, its parameter (SI, bounds, neutral 0, scale), bounds relative to nominal.
+SpringError = _parameter_error(
+    "SpringError", "spring_error", "suspension spring rate differs from nominal", "suspension_stiffness_Npm",
+    "suspension_N", "suspension_compression_m", Parameter("delta_Npm", "N/m", -1e6, 1e6, 0.0, 100.0, "ks - ks_nominal"))
+DamperError = _parameter_error(
+    "DamperError", "damper_error", "suspension damping differs from nominal (symmetric)", "suspension_damping_Nspm",
+    "suspension_N", "suspension_velocity_mps", Parameter("delta_Nspm", "N s/m", -1e5, 1e5, 0.0, 100.0,
+                                                         "cs - cs_nominal"), (-1.0, 1.5))
+TyreStiffnessError = _parameter_error(
+    "TyreStiffnessError", "tire_stiffness_error", "tyre stiffness differs from nominal", "tire_stiffness_Npm",
+    "tire_N", "tire_compression_m", Parameter("delta_Npm", "N/m", -1e7, 1e7, 0.0, 1000.0, "ku - ku_nominal"))
+SprungMassError = _parameter_error(
+    "SprungMassError", "sprung_mass_error", "sprung mass differs from nominal", "sprung_mass_kg",
+    "sprung_N", "sprung_acc_mps2", Parameter("delta_kg", "kg", -1e4, 1e4, 0.0, 1.0, "ms - ms_nominal"), (-0.5, 1.0))
+UnsprungMassError = _parameter_error(
+    "UnsprungMassError", "unsprung_mass_error", "unsprung mass differs from nominal", "unsprung_mass_kg",
+    "unsprung_N", "unsprung_acc_mps2", Parameter("delta_kg", "kg", -1e4, 1e4, 0.0, 0.2, "mu - mu_nominal"),
+    (-0.5, 1.0))

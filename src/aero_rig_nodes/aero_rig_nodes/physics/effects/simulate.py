@@ -1,5 +1,9 @@
 """The quarter car with effects: exact linear part, held nonlinear forces.
 
+Long (~760 lines) because it still holds the LTI assembly, the input holds, the sampled
+aero loop and the truth car together; they are to become corner-force terms of the one car
+model (``physics.vehicle``), which the whole-car discrepancy loop needs.
+
 Integrator (stated, the same offline and streaming):
 
 * The nominal car (``quarter_car.mechanical_ss``, the wing's added mass in the sprung
