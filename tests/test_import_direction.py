@@ -1,4 +1,4 @@
-"""Imports run one way (DESIGN.md): physics and analysis import neither ROS nor bag I/O.
+"""Imports run one way (docs/architecture.md): physics and analysis import neither ROS nor bag I/O.
 
 Checked twice: in the source of every module of the package, subpackages included
 (physics/effects, analysis/discrepancy), and by importing the package in a fresh

@@ -5,7 +5,7 @@
 * The local polynomial method separates two random inputs through two different filters.
 * Vector fitting finds the poles of a rational function built from chosen poles, with and
   without noise; a spare pole pair does not split a mode.
-* The 7-post analysis imports no ROS or bag module (DESIGN.md), checked in a fresh interpreter.
+* The 7-post analysis imports no ROS or bag module (docs/architecture.md), checked in a fresh interpreter.
 """
 from __future__ import annotations
 

@@ -10,7 +10,7 @@
   platform, aero balance, FRFs per test mode with identified modes, dampers
   (``write_car_report``).
 
-No rclpy or rosbags import anywhere in here (DESIGN.md): callers read bags with bagio
+No rclpy or rosbags import anywhere in here (docs/architecture.md): callers read bags with bagio
 and pass the arrays in. The physics maths is the physics core's; this package only
 measures and compares.
 """

@@ -1,6 +1,6 @@
 """Errors raised by the analysis layer.
 
-One module per subpackage (DESIGN.md): callers catch ``AnalysisError`` for anything
+One module per subpackage (docs/architecture.md): callers catch ``AnalysisError`` for anything
 from here; command-line entry points print ``str(err)`` as one line and exit 2.
 Messages name the data (file or bag) they are about when there is one, then the
 problem. They are ``ValueError`` subclasses because every one of them is a value

@@ -1,6 +1,6 @@
 """Errors raised by the bag layer.
 
-One module per subpackage (see DESIGN.md): callers catch ``BagError`` for anything
+One module per subpackage (docs/architecture.md): callers catch ``BagError`` for anything
 from here; command-line entry points print ``str(err)`` as one line and exit 2.
 Every message starts with the file or folder it is about, then says the problem
 and, where there is one, what to do about it.

@@ -1,6 +1,6 @@
 """Errors raised by the physics core.
 
-One module per subpackage (see DESIGN.md): callers catch ``PhysicsError`` for
+One module per subpackage (docs/architecture.md): callers catch ``PhysicsError`` for
 anything from here; command-line entry points turn it into one line and exit 2.
 """
 

@@ -10,7 +10,7 @@
 * ``plots`` / ``markdown`` / ``report`` - the report folder (``write_car_report``).
 
 The maths of every modelled quantity is the physics core's (``physics.vehicle``); this
-package measures and compares. No rclpy or rosbags import here (DESIGN.md).
+package measures and compares. No rclpy or rosbags import here (docs/architecture.md).
 """
 
 from .excitations import ModeTest, find_tests
