@@ -12,12 +12,12 @@ from aero_rig_nodes.physics import (
 )
 
 RIG = RigParams.paper()
-RNG = np.random.default_rng(7)
 
 
 def test_streaming_plant_equals_vectorised_twin() -> None:
+    rng = np.random.default_rng(7)  # this test's own inputs, whatever ran before it
     plant = DiscreteQuarterCar.from_params(RIG, 1e-3)
-    road, force = 0.01 * RNG.standard_normal(3000), 100 * RNG.standard_normal(3000)
+    road, force = 0.01 * rng.standard_normal(3000), 100 * rng.standard_normal(3000)
     twin = plant.simulate(road, force)
     stepped = np.array([plant.step(r, f) for r, f in zip(road, force)])
     assert np.max(np.abs(twin[:, :4] - stepped[:, :4])) < 1e-12   # m and m/s: identical to rounding
@@ -27,9 +27,10 @@ def test_streaming_plant_equals_vectorised_twin() -> None:
 
 
 def test_plant_matches_controls_zoh_sampling_at_the_end_of_each_tick() -> None:
+    rng = np.random.default_rng(7)  # this test's own inputs, whatever ran before it
     dt = 2e-3
     plant = DiscreteQuarterCar.from_params(RIG, dt)
-    road, force = 0.01 * RNG.standard_normal(500), 50 * RNG.standard_normal(500)
+    road, force = 0.01 * rng.standard_normal(500), 50 * rng.standard_normal(500)
     ours = np.array([plant.step(r, f) for r, f in zip(road, force)])
     sysd = mechanical_ss(RIG.quarter_car, RIG.wing).sample(dt, "zoh")
     t = np.arange(501) * dt
@@ -45,8 +46,9 @@ def test_plant_matches_controls_zoh_sampling_at_the_end_of_each_tick() -> None:
 
 
 def test_offline_simulator_equals_control_on_random_input() -> None:
+    rng = np.random.default_rng(7)  # this test's own inputs, whatever ran before it
     dt = 1e-3
-    road = 0.01 * RNG.standard_normal(1500)
+    road = 0.01 * rng.standard_normal(1500)
     sim = OfflineSimulator(RIG, dt)
     ours = sim.run(road)
     sysd = quarter_car_ss(RIG.quarter_car, RIG.wing).sample(dt, "zoh")
@@ -59,8 +61,9 @@ def test_offline_simulator_equals_control_on_random_input() -> None:
 
 @pytest.mark.parametrize("delay", [0, 1, 3])
 def test_node_loop_closed_form_equals_streaming_objects(delay: int) -> None:
+    rng = np.random.default_rng(7)  # this test's own inputs, whatever ran before it
     dt = 1e-3
-    road = np.concatenate([np.zeros(10), np.full(1000, 0.01), 0.005 * RNG.standard_normal(1000)])
+    road = np.concatenate([np.zeros(10), np.full(1000, 0.01), 0.005 * rng.standard_normal(1000)])
     plant = DiscreteQuarterCar.from_params(RIG, dt)
     aero = DiscreteAeroFilter.from_params(RIG.wing, dt, "tustin")
     streamed = run_node_loop(plant, aero, road, delay)
@@ -89,8 +92,9 @@ def test_zero_gain_filter_leaves_the_plant_alone_and_the_real_one_does_not() -> 
     """With the filter's output zeroed the loop is the plant (m_s + m_a) with no downforce, as
     python-control's ZOH of the 4-state car gives it; the real filter changes the 10 mm step peak
     by ~0.8 mm (15.04 -> 14.24 mm)."""
+    rng = np.random.default_rng(7)  # this test's own inputs, whatever ran before it
     dt = 1e-3
-    road = np.concatenate([np.zeros(10), np.full(1500, 0.01), 0.005 * RNG.standard_normal(1000)])
+    road = np.concatenate([np.zeros(10), np.full(1500, 0.01), 0.005 * rng.standard_normal(1000)])
     real = DiscreteAeroFilter.from_params(RIG.wing, dt)
     a, b, c, d = (np.asarray(m, float) for m in (real.sysd.A, real.sysd.B, real.sysd.C, real.sysd.D))
     zero = DiscreteAeroFilter(control.ss(a, b, 0 * c, 0 * d, dt))

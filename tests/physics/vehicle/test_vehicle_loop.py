@@ -10,7 +10,7 @@ from aero_rig_nodes.physics import RigParams, simulate_node_loop
 from aero_rig_nodes.physics.vehicle import (CarParams, CarSimulator, DiscreteCar, LoaderModel,
                                             VehicleConfig, loop_labels, run_car_loop, simulate_car_loop)
 
-RNG = np.random.default_rng(11)
+SEED = 11  # each call its own generator: the inputs must not depend on which tests ran before
 
 
 def planar(params: CarParams) -> VehicleConfig:
@@ -27,7 +27,7 @@ def planar(params: CarParams) -> VehicleConfig:
 def inputs(n: int, nc: int = 4):
     road = np.zeros((n, nc))
     road[20:] = 0.004
-    road[400:] += 0.002 * RNG.standard_normal((n - 400, nc))
+    road[400:] += 0.002 * np.random.default_rng(SEED).standard_normal((n - 400, nc))
     road_vel = np.gradient(road, axis=0) / 1e-3
     acc = np.column_stack([-8.0 * np.sin(np.linspace(0, 6, n)), 6.0 * np.sin(np.linspace(0, 3, n))])
     return road, road_vel, acc
@@ -46,8 +46,11 @@ def test_closed_form_equals_streaming_objects(race_params: CarParams, delay: int
     labels = loop_labels(cfg)
     metres = [i for i, name in enumerate(labels) if "_m[" in name or name.endswith("_m")]
     assert np.max(np.abs(closed[:, metres] - streamed[:, metres])) < 1e-12
+    # Every channel to 5e-10 of its own range: the modal closed form and the streaming step
+    # round differently; over 12 road realizations the worst was 1.9e-10 (roll rate, ZOH,
+    # one tick of delay), which a fixed 1e-10 failed on some of them.
     scale = np.maximum(np.max(np.abs(streamed), axis=0), 1e-9)
-    assert np.all(np.abs(closed - streamed) <= 1e-10 * scale)
+    assert np.all(np.abs(closed - streamed) <= 5e-10 * scale)
     assert np.max(np.abs(streamed[:, labels.index("pitch_rad")])) > 1e-4          # the test moves the car
 
 

@@ -482,7 +482,7 @@ def _car_loop(cfg: VehicleConfig) -> str:
 
 
 def _car_paper_step(cfg: VehicleConfig, rig: RigParams) -> str:
-    step = checks.paper_step(cfg, rig)
+    step = paper_checks.paper_corners_step(cfg, rig)
     rows = [[aero.replace("_", " "), _f(a, 3), _f(q, 3), f"{d:.1e}"] for aero, (a, q, d) in step.items()]
     return "\n".join(["paper_corners under a 10 mm heave step (all four posts) against the quarter car:", "",
                        _table(["aero", "corner FL peak mm", "quarter car peak mm", "max |difference| m"], rows), ""])

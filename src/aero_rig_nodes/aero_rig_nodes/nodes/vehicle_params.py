@@ -54,7 +54,7 @@ class Vehicle:
     def plant(self, dt_s: float, *, nonlinear: bool = False):
         """The plant node's model: truth car, nonlinear car or the exact linear car."""
         if self.effects:
-            from aero_rig_nodes.physics.vehicle.truth import TruthCar
+            from aero_rig_nodes.physics.effects.truth_car import TruthCar
 
             return TruthCar(self.params, dt_s, self.effects, wing=bool(self.config.strips))
         from aero_rig_nodes.physics.vehicle import DiscreteCar, NonlinearCar  # the plant's, not every node's

@@ -21,11 +21,13 @@ from .loop import equivalent_modes, node_loop_ss, simulate_node_loop
 from .params import RigParams
 from .plant import OfflineSimulator
 from .quarter_car import quarter_car_ss, road_transfer_functions
-from .response import Response, StepMetrics, step_metrics, step_response
+from .response import Response, StepMetrics, simulate, step_metrics, step_response
+from .vehicle.config import VehicleConfig
+from .vehicle.statespace import car_ss
 
 __all__ = ["StepComparison", "step_comparison", "ClaimVariant", "claim_variants", "span_for_peak_reduction",
            "DiscretisationRow", "discretisation_table", "LoopDelayRow", "loop_delay_table",
-           "continuous_body_mode"]
+           "continuous_body_mode", "paper_corners_step"]
 
 
 @dataclass(frozen=True)
@@ -162,3 +164,17 @@ def continuous_body_mode(rig: RigParams, model: TimeDomainModel | None = "jones_
     """(f_n Hz, zeta) of the quarter car's lowest oscillatory mode, continuous model."""
     sys = quarter_car_ss(rig.quarter_car, rig.wing if model else None, model or "jones_low_k")
     return equivalent_modes(sys.poles())[0]
+
+
+def paper_corners_step(config: VehicleConfig, rig: RigParams, step_m: float = 0.010) -> dict[str, tuple[float, float, float]]:
+    """(peak of corner FL, peak of the quarter car [mm], max |difference| [m]) per aero case, heave step."""
+    t = np.arange(20001) * 1e-4
+    out = {}
+    for aero in ("none", "transient"):
+        run = simulate(car_ss(config, aero), t, {f"road_m[{c}]": step_m for c in config.corner_names},
+                       outputs=["sprung_disp_m[FL]"])
+        quarter = simulate(quarter_car_ss(rig.quarter_car, rig.wing if aero != "none" else None), t,
+                           {"road_m": step_m}, outputs=["sprung_disp_m"])
+        out[aero] = (1e3 * float(run["sprung_disp_m[FL]"].max()), 1e3 * float(quarter["sprung_disp_m"].max()),
+                     float(np.max(np.abs(run["sprung_disp_m[FL]"] - quarter["sprung_disp_m"]))))
+    return out

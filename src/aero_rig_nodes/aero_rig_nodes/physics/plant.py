@@ -18,7 +18,6 @@ takes from the vehicle core; the static tyre load is the vehicle's static equili
 
 from __future__ import annotations
 
-from typing import NamedTuple
 
 import control
 import numpy as np
@@ -28,35 +27,12 @@ from .aero import TimeDomainModel
 from .errors import ParameterError
 from .modal import ModalSimulator, discretise_exact
 from .params import RigParams
-from .quarter_car import OUTPUTS, SPRUNG_VEL, mechanical_ss, quarter_car_ss
+from .quarter_car import CORNER_FIELDS, OUTPUTS, SPRUNG_VEL, CornerState, mechanical_ss, quarter_car_ss
 from .vehicle.config import VehicleConfig
 from .vehicle.statics import static_tire_load_N as car_static_tire_load_N
 from .vehicle.discrete import ZohStepper
 
 __all__ = ["CornerState", "CORNER_FIELDS", "DiscreteQuarterCar", "OfflineSimulator"]
-
-CORNER_FIELDS = OUTPUTS + ("tire_load_N",)
-
-
-class CornerState(NamedTuple):
-    """One corner at one instant (SI units; compression and extra load positive)."""
-
-    sprung_disp_m: float
-    unsprung_disp_m: float
-    sprung_vel_mps: float
-    unsprung_vel_mps: float
-    sprung_acc_mps2: float
-    unsprung_acc_mps2: float
-    suspension_compression_m: float
-    tire_compression_m: float
-    tire_load_change_N: float
-    tire_load_N: float
-
-    @property
-    def lift_off(self) -> bool:
-        """Total tire load below zero (flagged only: the linear tire never lets go)."""
-        return self.tire_load_N < 0.0
-
 
 def _check_dt(dt_s: float) -> float:
     if not (np.isfinite(dt_s) and dt_s > 0):

@@ -26,6 +26,8 @@ lands here too. ``road_transfer_functions`` stays an independent polynomial form
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import control
 import numpy as np
 from numpy.typing import NDArray
@@ -36,7 +38,7 @@ from .params import QuarterCarParams, WingParams
 from .vehicle.config import VehicleConfig
 from .vehicle.statespace import car_ss, plant_ss
 
-__all__ = ["INPUTS", "OUTPUTS", "AERO_OUTPUT", "MECH_STATES", "mechanical_ss", "quarter_car_ss",
+__all__ = ["CornerState", "CORNER_FIELDS", "INPUTS", "OUTPUTS", "AERO_OUTPUT", "MECH_STATES", "mechanical_ss", "quarter_car_ss",
            "road_transfer_functions", "sprung_mass_kg"]
 
 INPUTS = ("road_m", "downforce_N")
@@ -126,3 +128,26 @@ def road_transfer_functions(qc: QuarterCarParams, wing: WingParams | None = None
     f1 = control.tf(ku * np.polymul(b, dc), den, inputs="road_m", outputs="sprung_disp_m")
     f2 = control.tf(ku * a1, den, inputs="road_m", outputs="unsprung_disp_m")
     return f1, f2
+
+
+CORNER_FIELDS = OUTPUTS + ("tire_load_N",)
+
+
+class CornerState(NamedTuple):
+    """One corner at one instant (SI units; compression and extra load positive)."""
+
+    sprung_disp_m: float
+    unsprung_disp_m: float
+    sprung_vel_mps: float
+    unsprung_vel_mps: float
+    sprung_acc_mps2: float
+    unsprung_acc_mps2: float
+    suspension_compression_m: float
+    tire_compression_m: float
+    tire_load_change_N: float
+    tire_load_N: float
+
+    @property
+    def lift_off(self) -> bool:
+        """Total tire load below zero (flagged only: the linear tire never lets go)."""
+        return self.tire_load_N < 0.0

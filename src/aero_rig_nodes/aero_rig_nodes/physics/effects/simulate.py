@@ -71,7 +71,7 @@ from ..discretise import Method, sample_circulatory
 from ..errors import ParameterError, PhysicsError
 from ..modal import ModalSimulator, discretise_exact
 from ..params import RigParams
-from ..plant import CornerState
+from ..quarter_car import CornerState
 from ..quarter_car import OUTPUTS, SPRUNG_VEL, mechanical_ss
 from ..response import static_tire_load_N
 from .base import FORCE_FIELDS, SIGNAL_INPUTS, Forces, LinearTerms, Signals

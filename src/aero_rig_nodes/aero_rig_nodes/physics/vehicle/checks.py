@@ -7,7 +7,6 @@
 * ``wing_moment_ratio``: size of the wings' own pitching moment against the lift's moment;
 * ``loop_table``: the rig's sampled loop against the continuous car, per rate;
 * ``actuator_table``: the force loop's amplitude and phase per frequency;
-* ``paper_step``: paper_corners' 10 mm heave step against the quarter car.
 """
 
 from __future__ import annotations
@@ -17,9 +16,6 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from ..params import RigParams
-from ..quarter_car import quarter_car_ss
-from ..response import simulate
 from .config import VehicleConfig
 from .loader import CarAeroLoads, actuator_pole
 from .loop import loop_labels, simulate_car_loop
@@ -30,7 +26,7 @@ from .statics import platform_at_speed
 from .wings import strip_loads_frf
 
 __all__ = ["PATTERNS", "mode_table", "frf_table", "platform_table", "split_table", "wing_moment_ratio",
-           "loop_table", "actuator_table", "paper_step"]
+           "loop_table", "actuator_table"]
 
 PATTERNS = {"heave": (1, 1, 1, 1), "pitch": (1, 1, -1, -1), "roll": (1, -1, 1, -1), "warp": (1, -1, -1, 1)}
 
@@ -148,17 +144,3 @@ def actuator_table(config: VehicleConfig, dt_s: float, freq_hz: tuple[float, ...
     z = np.exp(2j * np.pi * np.asarray(freq_hz) * dt_s)
     h = (1 - p) * z / (z - p)
     return [(f, float(abs(x)), float(np.angle(x, deg=True))) for f, x in zip(freq_hz, h)]
-
-
-def paper_step(config: VehicleConfig, rig: RigParams, step_m: float = 0.010) -> dict[str, tuple[float, float, float]]:
-    """(peak of corner FL, peak of the quarter car [mm], max |difference| [m]) per aero case, heave step."""
-    t = np.arange(20001) * 1e-4
-    out = {}
-    for aero in ("none", "transient"):
-        run = simulate(car_ss(config, aero), t, {f"road_m[{c}]": step_m for c in config.corner_names},
-                       outputs=["sprung_disp_m[FL]"])
-        quarter = simulate(quarter_car_ss(rig.quarter_car, rig.wing if aero != "none" else None), t,
-                           {"road_m": step_m}, outputs=["sprung_disp_m"])
-        out[aero] = (1e3 * float(run["sprung_disp_m[FL]"].max()), 1e3 * float(quarter["sprung_disp_m"].max()),
-                     float(np.max(np.abs(run["sprung_disp_m[FL]"] - quarter["sprung_disp_m"]))))
-    return out

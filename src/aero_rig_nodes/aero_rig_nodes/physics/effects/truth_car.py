@@ -12,10 +12,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..effects import EffectSet, TruthQuarterCar
 from ..params import RigParams
-from .config import VehicleConfig
-from .discrete import CarState
+from ..vehicle.config import VehicleConfig
+from ..vehicle.discrete import CarState
+from .effect_set import EffectSet
+from .simulate import TruthQuarterCar
 
 __all__ = ["TruthCar"]
 
