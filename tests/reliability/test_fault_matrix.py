@@ -32,8 +32,11 @@ from .rig_run import RigRun
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(240)]
 
 
-def _signal(exe: str, sig: int) -> Callable[[RigRun], None]:
-    return lambda run: run.signal_node(exe, sig)
+def _signal(exe: str, sig: int, after_s: float = 0.0) -> Callable[[RigRun], None]:
+    def act(run: RigRun) -> None:
+        time.sleep(after_s)
+        run.signal_node(exe, sig)
+    return act
 
 
 def _stop_for(exe: str | None, seconds: float, after_s: float = 0.0) -> Callable[[RigRun], None]:
@@ -94,7 +97,10 @@ ROWS = [
     Row("kill -9 quarter_car_plant", _signal("quarter_car_plant", signal.SIGKILL),
         "quarter_car_plant exited early (code -9)"),
     Row("kill -9 aero_load", _signal("aero_load", signal.SIGKILL), "aero_load exited early (code -9)"),
-    Row("kill -9 bag_logger", _signal("bag_logger", signal.SIGKILL), "bag_logger exited early (code -9)"),
+    # The recorder's bag keeps what its complete chunks hold (one at least every flush period,
+    # 0.5 s): killed at RUN on a loaded machine it had written none, and "readable" is then
+    # an empty file. Killed a second into the run, its bag must read back up to that chunk.
+    Row("kill -9 bag_logger", _signal("bag_logger", signal.SIGKILL, after_s=1.0), "bag_logger exited early (code -9)"),
     Row("SIGSTOP quarter_car_plant for 5 s", _stop_for("quarter_car_plant", 5.0),
         "from /quarter_car_plant"),  # the post, blocked on the plant, names it (not itself)
     Row("SIGSTOP bag_logger for over 10,000 ticks (recorder stall)", _stop_until_tick("bag_logger", after_s=0.3),
