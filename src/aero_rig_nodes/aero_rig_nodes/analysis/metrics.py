@@ -43,15 +43,11 @@ def rms_about_mean(x: np.ndarray) -> float:
     return float(np.std(np.asarray(x, float)))
 
 
-def _as_dict(obj) -> dict[str, float]:
-    return {k: (float(v) if not isinstance(v, int) else v) for k, v in asdict(obj).items()}
-
-
 class _Metrics:
     """A metrics record: its fields as a dict of floats (JSON-ready)."""
 
     def as_dict(self) -> dict[str, float]:
-        return _as_dict(self)
+        return {k: (float(v) if not isinstance(v, int) else v) for k, v in asdict(self).items()}
 
 
 @dataclass(frozen=True)

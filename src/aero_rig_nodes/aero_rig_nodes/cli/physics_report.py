@@ -14,6 +14,7 @@ the quarter-car report alone).
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 from typing import Sequence
@@ -371,7 +372,7 @@ def _car_parameters(cfg: VehicleConfig) -> str:
 
 
 def _undamped(mode) -> str:
-    return "-" if mode.undamped_freq_hz != mode.undamped_freq_hz else f"{mode.undamped_freq_hz:.3f}"
+    return "-" if math.isnan(mode.undamped_freq_hz) else f"{mode.undamped_freq_hz:.3f}"
 
 
 def _car_modes(cfg: VehicleConfig) -> str:
