@@ -100,6 +100,34 @@ def check_node_parameters(node: Node, args: Sequence[str]) -> None:
         node.freeze_parameters()
 
 
+def _init_rclpy(argv: list[str]) -> bool:
+    """rclpy.init with the node's arguments; False (said on stderr) if they are malformed.
+
+    Files and NAME:=VALUE syntax are checked first: rcl would refuse them with a traceback."""
+    from aero_rig_nodes.nodes.param_check import overrides_from_args
+
+    try:
+        overrides_from_args(argv, "")
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except (NodeConfigError, RCLError) as err:
+        print(f"error: {' '.join(str(err).split())}", file=sys.stderr)
+        return False
+    return True
+
+
+def _spin(node: Node) -> int:
+    """Spin until stopped (on the wall clock's ticks in real time), shut down, the exit code."""
+    executor = make_executor()
+    executor.add_node(node)
+    if node.settings.get("timing") == "realtime" and hasattr(node, "realtime_tick"):
+        _run_realtime(node, executor)
+    else:
+        spin_until_stopped(executor, node)
+    if hasattr(node, "shutdown"):
+        node.shutdown(executor)
+    return int(getattr(node, "exit_code", 0))
+
+
 def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
              help_text: Callable[[], str] | None = None) -> int:
     """Build the node, spin it until a signal or its own stop, shut it down cleanly.
@@ -127,14 +155,7 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
         elif node is None:
             raise KeyboardInterrupt  # still constructing: give up at once
 
-    try:
-        # Files and NAME:=VALUE syntax first: rcl would refuse them with a traceback.
-        from aero_rig_nodes.nodes.param_check import overrides_from_args
-
-        overrides_from_args(argv, "")
-        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    except (NodeConfigError, RCLError) as err:
-        print(f"error: {' '.join(str(err).split())}", file=sys.stderr)
+    if not _init_rclpy(argv):
         return 2
     for sig in _STOP_SIGNALS:
         signal.signal(sig, on_signal)
@@ -143,15 +164,7 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
         check_node_parameters(node, argv)
         if stop["signal"] and hasattr(node, "request_stop"):
             node.request_stop(stop["signal"])
-        executor = make_executor()
-        executor.add_node(node)
-        if node.settings.get("timing") == "realtime" and hasattr(node, "realtime_tick"):
-            _run_realtime(node, executor)
-        else:
-            spin_until_stopped(executor, node)
-        if hasattr(node, "shutdown"):
-            node.shutdown(executor)
-        return int(getattr(node, "exit_code", 0))
+        return _spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
     except (NodeConfigError, InvalidParameterValueException, ParameterException, ValueError) as err:

@@ -50,6 +50,28 @@ def _set_from(free: list[_Free], x: NDArray[np.float64], start: EffectSet) -> Ef
     return out
 
 
+def _standard_errors(sol: optimize.OptimizeResult, span: NDArray[np.float64], dof: int,
+                     inflation: float) -> NDArray[np.float64]:
+    """Standard errors of the fitted parameters from the fit's Jacobian (inf if singular).
+
+    In units of each parameter's range: a bump stop's gap (m) and rate (N/m) differ by 1e7
+    in their Jacobian columns, and J^T J then lost the rate's variance to rounding."""
+    try:
+        scale = np.maximum(span, 1e-12)
+        js = sol.jac * scale
+        cov = np.linalg.pinv(js.T @ js) * np.outer(scale, scale) * (2 * sol.cost / dof) * inflation
+        return np.sqrt(np.clip(np.diag(cov), 0, None))
+    except np.linalg.LinAlgError:
+        return np.full(span.size, np.inf)
+
+
+def _at_bound(f: _Free, value: float) -> bool:
+    """The fit stopped at a bound of ``f`` (a lower bound that is the effect's 'off' value is no bound)."""
+    margin = SelectionRule.bound_margin * (f.upper - f.lower)
+    return ((value - f.lower < margin and f.lower != REGISTRY[f.effect].defaults()[f.param])
+            or f.upper - value < margin)
+
+
 def refine(problem: Problem, start: EffectSet, *, window_s: float = 8.0, max_nfev: int = 20,
            progress: Progress | None = None) -> ModelFit:
     """Output-error fit of all fitted parameters of ``start``'s effects (within bounds)."""
@@ -101,20 +123,9 @@ def refine(problem: Problem, start: EffectSet, *, window_s: float = 8.0, max_nfe
     j_fit, j_hold = problem.costs(out)
     infl = problem.inflation(out)
     dof = max(fit.sum() * problem.n_noisy - len(free), 1)
+    se = _standard_errors(sol, hi - lo, dof, infl)
     stderr: dict[str, dict[str, float]] = {}
-    try:
-        # In units of each parameter's range: a bump stop's gap (m) and rate (N/m) differ by
-        # 1e7 in their Jacobian columns, and J^T J then lost the rate's variance to rounding.
-        scale = np.maximum(hi - lo, 1e-12)
-        js = sol.jac * scale
-        cov = np.linalg.pinv(js.T @ js) * np.outer(scale, scale) * (2 * sol.cost / dof) * infl
-        se = np.sqrt(np.clip(np.diag(cov), 0, None))
-    except np.linalg.LinAlgError:
-        se = np.full(len(free), np.inf)
-    at_bound = []
-    for f, v, s in zip(free, sol.x, se):
+    for f, s in zip(free, se):
         stderr.setdefault(f.effect, {})[f.param] = float(s)
-        margin = SelectionRule.bound_margin * (f.upper - f.lower)
-        if (v - f.lower < margin and f.lower != REGISTRY[f.effect].defaults()[f.param]) or f.upper - v < margin:
-            at_bound.append(f"{f.effect}.{f.param}")
+    at_bound = [f"{f.effect}.{f.param}" for f, v in zip(free, sol.x) if _at_bound(f, v)]
     return ModelFit(added, j_fit, j_hold, len(free), stderr, at_bound)
