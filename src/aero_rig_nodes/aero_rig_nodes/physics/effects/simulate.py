@@ -74,8 +74,9 @@ from ..params import RigParams
 from ..quarter_car import CornerState
 from ..quarter_car import OUTPUTS, SPRUNG_VEL, mechanical_ss
 from ..response import static_tire_load_N
-from .base import FORCE_FIELDS, SIGNAL_INPUTS, Forces, LinearTerms, Signals
+from .base import FORCE_FIELDS, SIGNAL_INPUTS, LinearTerms, Signals
 from .effect_set import EffectSet
+from .stepping import held_forces
 
 __all__ = ["AeroMode", "InputHold", "INPUT_HOLDS", "MODEL_OUTPUTS", "road_slope", "sample_road_velocity", "static_outputs", "SIM_INPUTS", "road_velocity", "effect_ss", "SimResult",
            "EffectSimulator", "run_batch", "TruthQuarterCar", "scheme_error"]
@@ -86,7 +87,6 @@ INPUT_HOLDS = ("zoh", "foh", "cubic")
 SIM_INPUTS = ("road_m", "road_vel_mps") + FORCE_FIELDS
 MODEL_OUTPUTS = OUTPUTS + ("aero_force_N", "aero_circulatory_N")
 _N_MECH = 4
-_ZERO = Forces._field_defaults["suspension_N"]  # the default "no force" of every Forces field
 _ACC_ROWS = [MODEL_OUTPUTS.index("sprung_acc_mps2"), MODEL_OUTPUTS.index("unsprung_acc_mps2")]
 _AERO_ROW = MODEL_OUTPUTS.index("aero_force_N")
 _DOWNFORCE_IN = len(SIM_INPUTS)  # the held loader force's column in the external system's inputs
@@ -486,12 +486,12 @@ def _feedback_loop(sims: Sequence[EffectSimulator], base: NDArray[np.float64], r
     """The nonlinear forces step by step: x_f(k+1) = Ad x_f(k) + Bf f(k), x = x_lin + x_f.
 
     Only the force-driven part x_f is stepped here (the road response ``base`` came
-    from the modal simulator); all variants advance together (batched matmul).
+    from the modal simulator), by ``stepping.held_forces``; all variants advance together.
     ``matrices = (Ad, Ad_first, Bf)`` (each stacked over the variants) make the step
     periodic: ``Ad_first`` on every ``period``-th step (the sampled aero loop's tick
     boundary); then the state at those steps is returned too, (K, N / period, n).
+    Returns the forces (K, N, nf) in the order of ``sims[0]._used``.
     """
-    k_var, n, _ = base.shape
     used = sims[0]._used
     if matrices is None:
         ad = np.stack([s._ad for s in sims])                               # (K, n, n)
@@ -499,35 +499,10 @@ def _feedback_loop(sims: Sequence[EffectSimulator], base: NDArray[np.float64], r
         ad_first = ad
     else:
         ad, ad_first, bf = matrices
-    snaps = None if matrices is None else np.zeros((n // period, k_var, ad.shape[1]))
-    effects = [s._nonlinear for s in sims]
-    plist = [(effect, {name: np.array([eff[j][1][name] for eff in effects]) for name in p0})
-             for j, (effect, p0) in enumerate(effects[0])]
-    pos = [(field_i, col) for col, field_i in enumerate(used)]
-    out = np.zeros((n, k_var, len(used), 1))
-    base_t = np.ascontiguousarray(base.transpose(1, 2, 0))                 # (N, 4, K)
-    x = np.zeros((k_var, ad.shape[1], 1))
-    mech = x[:, :_N_MECH, 0].T                                             # view (4, K)
-    tmp1, tmp2 = np.empty_like(x), np.empty_like(x)
-    for k in range(n):
-        a_k = ad
-        if k % period == 0:
-            a_k = ad_first
-            if snaps is not None:
-                snaps[k // period] = x[:, :, 0]
-        y1, y2, v1, v2 = base_t[k] + mech
-        sig = Signals(y1, y2, v1, v2, road[k], rvel[k])
-        f = out[k]
-        for effect, p in plist:
-            forces = effect.force(sig, p)
-            for field_i, col in pos:
-                value = forces[field_i]
-                if value is not _ZERO:
-                    f[:, col, 0] += value
-        np.matmul(a_k, x, out=tmp1)
-        np.matmul(bf, f, out=tmp2)
-        np.add(tmp1, tmp2, out=x)
-    return out[..., 0].transpose(1, 0, 2), (None if snaps is None else snaps.transpose(1, 0, 2))
+    step = np.concatenate([ad, bf], axis=2)                                # (K, n, n + nf): [Ad | Bf]
+    first = step if ad_first is ad else np.concatenate([ad_first, bf], axis=2)
+    return held_forces([s._nonlinear for s in sims], step, first, base, road, rvel, used, period,
+                       snapshots=matrices is not None)
 
 
 # ---- the rig's sampled aero loop ------------------------------------------------------------
