@@ -2,7 +2,7 @@
 
 The force-driven part of the state steps as one fused map per (sub)step,
 
-    [x(k+1)] = M_k [x(k); f(k)],    M_k = [Ad_k | Bf],
+    x(k+1) = M_k [x(k); f(k)],    M_k = [Ad_k | Bf],
 
 with f(k) the effects' forces (``Effect.force``, the one definition of each effect's
 physics) at the signals base(k) + x(k)[:4] (``base``: the road's response of the four
@@ -12,26 +12,33 @@ The arithmetic is tiny (n ~ 6 states); the cost is Python's and numpy's overhead
 step, so the kernels keep the per-step calls few and allocate nothing per step that
 they can avoid:
 
-* ``_step_one`` (a single variant): numpy scalars, one ``np.dot`` per step, about 2.3 times
-  faster than stepping (1,) arrays. The signals are ``np.float64``, not Python floats: an
-  effect sees numpy's semantics as on arrays (an overflowing ``c ** 3`` is inf with a
-  RuntimeWarning, not an OverflowError).
+* ``_step_one`` (a single variant): numpy scalars, one matrix-vector product per step,
+  about 2.4 times faster than stepping (1,) arrays. The signals are ``np.float64``, not
+  Python floats: an effect sees numpy's semantics as on arrays (an overflowing ``c ** 3``
+  is inf with a RuntimeWarning, not an OverflowError).
 * ``_step_batch`` (K >= 2 variants): (K,) arrays, the signals written in place into one
-  preallocated buffer; a step costs about 1.3 times a single variant's, whatever K
+  preallocated buffer; a step costs about 1.4 times a single variant's, whatever K
   (variant by variant would cost K times).
 
-Both do the same arithmetic, except that numpy rounds some functions differently on a
-scalar and on an array (``x ** 3``: ~1e-16 relative), so a variant alone and the same
-variant in a batch can differ in the last bits.
+Both keep a chunk of steps in one buffer (``_Chunk``: row j = [x(k); f(k)]), with the
+per-row views made once: the map writes x(k+1) straight into the next row, the forces
+accumulate in place, and the forces and snapshots leave a chunk at a time.
 
-Both keep a chunk of steps in one buffer (row j = [x(k); f(k)]), with the per-row views
-made once: the map writes x(k+1) straight into the next row, the forces accumulate in
-place, and the forces and snapshots leave a chunk at a time.
+Quiet stretches: an effect's force is often exactly zero for long stretches (a bump stop
+out of contact). After a few steps without any force, the kernels step on with the force
+zero (the map only) and evaluate the effects once on the whole stretch (arrays), keeping
+it up to the first step with a force. The states are stepped by the same maps either way,
+so this changes no result; a quiet step costs about a quarter of a step.
+
+Both kernels do the same arithmetic, except that numpy rounds some functions differently
+on a scalar and on an array (``x ** 3``: ~1e-16 relative), so a variant alone and the same
+variant in a batch can differ in the last bits.
 """
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Sequence
+from functools import partial
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,8 +51,13 @@ _N_MECH = 4
 _ZERO = Forces._field_defaults["suspension_N"]  # the default "no force" of every Forces field
 _CHUNK = 4096  # steps per buffer (and rows converted to Python objects at a time: bounded memory)
 _F64 = np.float64
+# Quiet stretches: tried after _QUIET_STEPS steps without a force (a batch looks back every
+# _QUIET_BATCH steps: its test, an array reduction, costs a third of a step), _SPAN_MIN steps
+# long, doubled up to _SPAN_MAX while they stay quiet.
+_QUIET_STEPS, _QUIET_BATCH, _SPAN_MIN, _SPAN_MAX = 4, 16, 16, 256
 
 EffectParams = Sequence[tuple[Effect, Mapping[str, Any]]]
+Map = Callable[[NDArray[np.float64], NDArray[np.float64]], Any]
 
 
 def held_forces(effects: Sequence[EffectParams], step: NDArray[np.float64], first: NDArray[np.float64],
@@ -72,8 +84,70 @@ def held_forces(effects: Sequence[EffectParams], step: NDArray[np.float64], firs
     else:
         batched = [(effect, {name: np.array([variant[j][1][name] for variant in effects]) for name in p0})
                    for j, (effect, p0) in enumerate(effects[0])]
-        _step_batch(batched, step, first, base, road, rvel, columns, period, forces, snaps)
+        _step_batch(batched, step, first, base, road, rvel, columns, period, forces.transpose(1, 0, 2),
+                    None if snaps is None else snaps.transpose(1, 0, 2))
     return forces, snaps
+
+
+class _Chunk:
+    """Up to ``size`` steps in one buffer: row j = [x(k); f(k)] of the chunk's j-th step,
+    (n + nf,) for one variant, (K, n + nf) for K; row ``size`` takes the state after them.
+
+    ``maps[k % period == 0]`` writes x(k+1) from row j into row j + 1 (``operands[j]`` to
+    ``heads[j + 1]``). The views are made once: a view costs about what a step's product does.
+    """
+
+    def __init__(self, size: int, n_var: int | None, nx: int, nf: int, maps: tuple[Map, Map], period: int) -> None:
+        self.nx, self.maps, self.period = nx, maps, period
+        if n_var is None:
+            self.rows = np.zeros((size + 1, nx + nf))
+            self.operands = list(self.rows)
+            self.heads = [r[:nx] for r in self.rows]
+        else:
+            self.rows = np.zeros((size + 1, n_var, nx + nf))
+            self.operands = list(self.rows[..., None])        # (K, n + nf, 1): matmul's column vectors
+            self.heads = [op[:, :nx] for op in self.operands]
+
+    def is_quiet(self, j: int, steps: int) -> bool:
+        """Whether the ``steps`` steps before row j had no force."""
+        return j >= steps and not self.rows[j - steps:j, ..., self.nx:].any()
+
+    def quiet_stretch(self, effects: EffectParams, columns: list[tuple[int, int]], j: int, span: int,
+                      start: int, base: NDArray[np.float64], road: NDArray[np.float64],
+                      rvel: NDArray[np.float64]) -> int:
+        """How many of the ``span`` steps from row j (step ``start + j``) have no force, the
+        states stepped with the force zero (the rows after the first with a force are to be
+        stepped again). ``base``, ``road``, ``rvel``: the chunk's rows of them."""
+        maps, period, operands, heads = self.maps, self.period, self.operands, self.heads
+        for i in range(j, j + span):
+            maps[(start + i) % period == 0](operands[i], heads[i + 1])
+        mech = self.rows[j:j + span, ..., :_N_MECH] + base[j:j + span]      # (span, [K,] 4)
+        n_var = 1 if mech.ndim == 2 else mech.shape[1]
+        # One call per effect on the stretch, as 1-D arrays (step-major, the variants within).
+        sig = Signals(*mech.reshape(span * n_var, _N_MECH).T, np.repeat(road[j:j + span], n_var),
+                      np.repeat(rvel[j:j + span], n_var))
+        zero = span
+        for effect, p in effects:
+            out = effect.force(sig, {name: np.tile(v, span) if np.ndim(v) else v for name, v in p.items()})
+            for _, field_i in columns:
+                value = out[field_i]
+                if value is not _ZERO:
+                    hit = np.flatnonzero(np.broadcast_to(value, (span * n_var,))[:zero * n_var])
+                    if hit.size:
+                        zero = int(hit[0]) // n_var
+        return zero
+
+    def flush(self, start: int, stop: int, forces: NDArray[np.float64], snaps: NDArray[np.float64] | None) -> None:
+        """Steps ``start:stop`` are done: out go their forces and the states at their
+        ``period``-th steps (``forces``, ``snaps`` step-major), the next state moves to row 0
+        and the forces are zeroed."""
+        n, nx = stop - start, self.nx
+        forces[start:stop] = self.rows[:n, ..., nx:]
+        if snaps is not None:
+            ks = np.arange(start + -start % self.period, stop, self.period)
+            snaps[ks // self.period] = self.rows[ks - start, ..., :nx]
+        self.rows[0] = self.rows[n]
+        self.rows[..., nx:] = 0.0
 
 
 def _step_one(effects: EffectParams, step: NDArray[np.float64], first: NDArray[np.float64],
@@ -83,79 +157,95 @@ def _step_one(effects: EffectParams, step: NDArray[np.float64], first: NDArray[n
     """One variant: ``forces`` (N, nf) and ``snaps`` (N // period, n) filled in place."""
     n_steps = base.shape[0]
     nx = step.shape[0]
-    chunk = max(min(_CHUNK, n_steps), 1)
-    rows = np.zeros((chunk + 1, step.shape[1]))
-    row_v = list(rows)
-    head_v = [r[:nx] for r in rows]
-    mech_v = [r[:_N_MECH] for r in rows]
+    size = max(min(_CHUNK, n_steps), 1)
+    # Bound methods: a little faster than np.dot, the same product.
+    buf = _Chunk(size, None, nx, len(columns), (step.dot, first.dot), period)
+    rows, heads, maps = buf.operands, buf.heads, buf.maps
+    mechs = [r[:_N_MECH] for r in rows]
     tail = [(nx + col, field_i) for col, field_i in columns]
-    for start in range(0, n_steps, chunk):
-        stop = min(start + chunk, n_steps)
-        for j, (b0, b1, b2, b3), r, rv in zip(range(chunk), base[start:stop].tolist(), list(road[start:stop]),
-                                              list(rvel[start:stop])):
-            row = row_v[j]
-            m0, m1, m2, m3 = mech_v[j].tolist()
+    quiet, span = 0, _SPAN_MIN
+    for start in range(0, n_steps, size):
+        stop = min(start + size, n_steps)
+        base_c, road_c, rvel_c = base[start:stop], road[start:stop], rvel[start:stop]
+        skip_to = 0
+        for j, (b0, b1, b2, b3), r, rv in zip(range(size), base_c.tolist(), list(road_c), list(rvel_c)):
+            if j < skip_to:
+                continue
+            if quiet >= _QUIET_STEPS:
+                tried = min(span, stop - start - j)
+                zero = buf.quiet_stretch(effects, columns, j, tried, start, base_c, road_c, rvel_c)
+                skip_to = j + zero
+                if zero == tried:  # quiet throughout: on, trying longer stretches
+                    span = min(2 * span, _SPAN_MAX)
+                    continue
+                quiet, span = 0, _SPAN_MIN
+                if zero:
+                    continue
+            row = rows[j]
+            m0, m1, m2, m3 = mechs[j].tolist()
             sig = Signals(_F64(b0 + m0), _F64(b1 + m1), _F64(b2 + m2), _F64(b3 + m3), r, rv)
+            quiet += 1
             for effect, p in effects:
                 out = effect.force(sig, p)
                 for i, field_i in tail:
                     value = out[field_i]
                     if value is not _ZERO:
                         row[i] += value
-            np.dot(first if (start + j) % period == 0 else step, row, out=head_v[j + 1])
-        _chunk_done(rows, nx, start, stop, period, forces, snaps)
-
-
-def _chunk_done(rows: NDArray[np.float64], nx: int, start: int, stop: int, period: int,
-                forces: NDArray[np.float64], snaps: NDArray[np.float64] | None) -> None:
-    """Steps ``start:stop`` are in the chunk buffer ``rows`` (axis 0 the step, the last axis
-    [x; f]): out go their forces and the states at their ``period``-th steps (``forces``,
-    ``snaps`` step-major), then the next state moves to row 0 and the forces are zeroed."""
-    n = stop - start
-    forces[start:stop] = rows[:n, ..., nx:]
-    if snaps is not None:
-        ks = np.arange(start + -start % period, stop, period)
-        snaps[ks // period] = rows[ks - start, ..., :nx]
-    rows[0] = rows[n]
-    rows[..., nx:] = 0.0
+                        if value:
+                            quiet = 0
+            maps[(start + j) % period == 0](row, heads[j + 1])
+        buf.flush(start, stop, forces, snaps)
 
 
 def _step_batch(effects: EffectParams, step: NDArray[np.float64], first: NDArray[np.float64],
                 base: NDArray[np.float64], road: NDArray[np.float64], rvel: NDArray[np.float64],
                 columns: list[tuple[int, int]], period: int, forces: NDArray[np.float64],
                 snaps: NDArray[np.float64] | None) -> None:
-    """K variants together (``effects``' parameters as (K,) arrays): ``forces`` (K, N, nf)
-    and ``snaps`` (K, N // period, n) filled in place."""
+    """K variants together (``effects``' parameters as (K,) arrays): ``forces`` (N, K, nf)
+    and ``snaps`` (N // period, K, n) filled in place."""
     k_var, n_steps, _ = base.shape
-    nx = step.shape[1]
-    # Row j of the chunk buffer (K, n + nf): [x(k); f(k)] of each variant.
-    chunk = max(min(_CHUNK, n_steps), 1)
-    rows = np.zeros((chunk + 1, k_var, step.shape[2]))
-    cols = rows[..., None]                                   # (chunk + 1, K, n + nf, 1) for matmul
-    row_v = list(cols)
-    head_v = [c[:, :nx] for c in cols]
-    tail_v = [[r[:, nx + col] for col, _ in columns] for r in rows]
-    # The signals: whole rows plus the road's response laid out as a row (one contiguous add, as
-    # fast as a 1-D one; a (4, K) view of the rows would be an add twice as slow), written in
-    # place each step into one buffer, whose columns the Signals view (the effects are memoryless:
-    # their forces are taken before the next step overwrites it).
-    base_rows = np.zeros((chunk, k_var, step.shape[2]))
-    sig_buf = np.empty((k_var, step.shape[2]))
+    nx, nw = step.shape[1], step.shape[2]
+    size = max(min(_CHUNK, n_steps), 1)
+    buf = _Chunk(size, k_var, nx, nw - nx, (_product(step), _product(first)), period)
+    rows, operands, heads, maps = list(buf.rows), buf.operands, buf.heads, buf.maps
+    tails = [[r[:, nx + col] for col, _ in columns] for r in buf.rows]
+    # The signals: a whole row plus the road's response laid out as a row (one contiguous add;
+    # a (4, K) view of the rows would make it twice as slow), into one buffer, whose columns
+    # the Signals view (the effects are memoryless: their forces are taken before the next
+    # step overwrites it).
+    base_rows = np.zeros((size, k_var, nw))
+    sig_buf = np.empty((k_var, nw))
     sig_cols = tuple(sig_buf[:, i] for i in range(_N_MECH))
-    forces_t = forces.transpose(1, 0, 2)
-    snaps_t = None if snaps is None else snaps.transpose(1, 0, 2)
-    for start in range(0, n_steps, chunk):
-        stop = min(start + chunk, n_steps)
+    span = _SPAN_MIN
+    for start in range(0, n_steps, size):
+        stop = min(start + size, n_steps)
         base_rows[:stop - start, :, :_N_MECH] = base[:, start:stop].transpose(1, 0, 2)
-        for j, r, rv in zip(range(chunk), list(road[start:stop]), list(rvel[start:stop])):
+        road_c, rvel_c = road[start:stop], rvel[start:stop]
+        skip_to = 0
+        for j, r, rv in zip(range(size), list(road_c), list(rvel_c)):
+            if j < skip_to:
+                continue
+            if j % _QUIET_BATCH == 0 and buf.is_quiet(j, _QUIET_BATCH):
+                tried = min(span, stop - start - j)
+                zero = buf.quiet_stretch(effects, columns, j, tried, start, base_rows[..., :_N_MECH], road_c,
+                                         rvel_c)
+                skip_to = j + zero
+                span = min(2 * span, _SPAN_MAX) if zero == tried else _SPAN_MIN
+                if zero:
+                    continue
             np.add(base_rows[j], rows[j], out=sig_buf)
             sig = Signals(*sig_cols, r, rv)
-            tails = tail_v[j]
+            tail = tails[j]
             for effect, p in effects:
                 out = effect.force(sig, p)
                 for col, field_i in columns:
                     value = out[field_i]
                     if value is not _ZERO:
-                        tails[col] += value
-            np.matmul(first if (start + j) % period == 0 else step, row_v[j], out=head_v[j + 1])
-        _chunk_done(rows, nx, start, stop, period, forces_t, snaps_t)
+                        tail[col] += value
+            maps[(start + j) % period == 0](operands[j], heads[j + 1])
+        buf.flush(start, stop, forces, snaps)
+
+
+def _product(m: NDArray[np.float64]) -> Map:
+    """(x, out) -> out = m @ x for stacked m (K, n, n + nf) and x (K, n + nf, 1)."""
+    return partial(np.matmul, m)  # out passed by position: a little faster than a lambda
