@@ -110,3 +110,32 @@ def test_held_force_scheme_converges(race: VehicleConfig) -> None:
     assert err[1] > err[2] > err[4]
     assert err[1] / err[2] == pytest.approx(2.0, rel=0.35)
     assert auto >= 2 and err[auto] < 0.01 * np.max(np.abs(runs[64]))   # the automatic choice: within 1 %
+
+
+def test_folded_held_forces_are_the_corner_force_functions(race: VehicleConfig) -> None:
+    """NonlinearCar folds the corner forces into its matrices (hinges); with one sub-step the
+    forces it held over a tick are the per-corner functions at the tick's start: damper
+    deviation and bump stop on the suspension, lift-off on the tyre."""
+    from aero_rig_nodes.physics.vehicle import NonlinearCar
+    from aero_rig_nodes.physics.vehicle.corner_forces import lift_off_correction_N
+    from aero_rig_nodes.physics.vehicle.mechanics import suspension_matrix, unsprung_matrix
+
+    dt, nd = 1e-3, race.n_dof
+    car = NonlinearCar(race, dt, substeps=1)
+    s, un = suspension_matrix(race), unsprung_matrix(race)
+    rng = np.random.default_rng(11)
+    active = np.zeros(3, bool)
+    for _ in range(300):
+        road, rvel = 0.03 * rng.standard_normal(4), 1.5 * rng.standard_normal(4)
+        x = car.state
+        q, qd = x[:nd], x[nd:]
+        total = (car.static_tire_load_N + race.tire_stiffness_Npm * (road - un @ q)
+                 + race.tire_damping_Nspm * (rvel - un @ qd))
+        susp = race.dampers.deviation_N(s @ qd) + bump_stop_force_N(s @ q, race.bump_stop_gap_m,
+                                                                    race.bump_stop_rate_Npm)
+        want = np.concatenate([susp, lift_off_correction_N(total)])
+        car.step(road, 2000.0 * rng.standard_normal(3), rvel)
+        assert car.last_corner_forces_N == pytest.approx(want, rel=1e-12, abs=1e-9)
+        active |= [np.any(s @ qd > race.dampers.bump_knee_mps), np.any(s @ q > race.bump_stop_gap_m),
+                   np.any(total < 0)]
+    assert active.all()                                     # knees passed, stops closed, a tyre lifted

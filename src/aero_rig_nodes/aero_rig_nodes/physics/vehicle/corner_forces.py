@@ -16,19 +16,46 @@ same energy per cycle in the asymmetric damper as in a linear one with that mean
 (int c v^2 over the half cycles), so the linear model's damping is right for the small
 amplitudes of rig work. Beyond the knee it is not; the nonlinear simulator carries the
 difference as a held force (``deviation_N``).
+
+Hinge form: every force the nonlinear simulator holds is a sum of weighted hinges in one
+corner input x (compression rate, compression, tyre load), F = sum_r w_r max(s_r x - o_r, 0)
+with s_r = +-1 (``Hinges``). The functions below evaluate that form per corner; because each
+x is linear in the plant state, ``simulate.NonlinearCar`` folds the same hinges into its
+matrices (its sub-step: one product for every hinge's argument, one max, one product on).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .params import DamperParams
 
-__all__ = ["DamperCurves", "bump_stop_force_N", "lift_off_correction_N"]
+__all__ = ["Hinges", "DamperCurves", "bump_stop_hinges", "bump_stop_force_N", "lift_off_hinges",
+           "lift_off_correction_N"]
+
+
+class Hinges(NamedTuple):
+    """F(x) = sum_r weight_r max(sign_r x - offset_r, 0) [N] per corner, hinges r on the last axis.
+
+    ``sign`` (n_hinges,) is +1 or -1; ``offset`` and ``weight`` are (n_hinges,) or
+    (n_corners, n_hinges) (per-corner parameters). With at most two hinges active at any x
+    (true of every force here), the sum is exact in any order: the per-corner evaluation
+    and the folded one of the simulator round alike.
+    """
+
+    sign: NDArray[np.float64]
+    offset: NDArray[np.float64]
+    weight: NDArray[np.float64]
+
+    def force_N(self, x: ArrayLike) -> NDArray[np.float64]:
+        """F(x), elementwise over x (any shape that broadcasts against the per-corner parameters)."""
+        x = np.asarray(x, float)[..., None]
+        return (self.weight * np.maximum(self.sign * x - self.offset, 0.0)).sum(axis=-1)
 
 
 @dataclass(frozen=True)
@@ -78,33 +105,45 @@ class DamperCurves:
         return np.where(v >= 0.0, bump, -reb)
 
     def deviation_N(self, compression_vel_mps: ArrayLike) -> NDArray[np.float64]:
-        """Curve minus the linearisation: the force the nonlinear simulator holds.
+        """Curve minus the linearisation: the force the nonlinear simulator holds [N].
 
-        ``force_N - linear_Nspm v`` rewritten for the simulator's inner loop (one call per
-        sub-step): per direction, (low - linear) v plus the high-speed slope change beyond
-        the knee, (high - low)(|v| - knee)+ sign(v). Equal to rounding (tested)."""
-        v = np.asarray(compression_vel_mps, float)
-        low_minus_lin, high_minus_low, knee = self._pieces
-        bump = v >= 0.0
-        i = bump.astype(np.intp)
-        rows = np.arange(v.shape[-1])
-        past = np.maximum(np.abs(v) - knee[i, rows], 0.0)
-        return low_minus_lin[i, rows] * v + high_minus_low[i, rows] * np.where(bump, past, -past)
+        ``force_N - linear_Nspm v`` rewritten as hinges (``deviation_hinges``): what the
+        simulator folds into its matrices. Equal to rounding (tested)."""
+        return self.deviation_hinges.force_N(compression_vel_mps)
 
     @cached_property
-    def _pieces(self) -> tuple[NDArray[np.float64], ...]:
-        """(low - linear, high - low, knee), each (2, n_corners): row 0 rebound, row 1 bump."""
+    def deviation_hinges(self) -> Hinges:
+        """``deviation_N`` as four hinges on v (per corner), per direction:
+        (low - linear) v, then the high-speed slope change (high - low)(|v| - knee) past the knee.
+
+        Bump (v >= 0): (b_low - lin) max(v, 0) + (b_high - b_low) max(v - b_knee, 0); rebound
+        (v < 0) the same in -v with the force's sign flipped: weights -(r_low - lin),
+        -(r_high - r_low). At most two hinges act at once (one direction's slope and knee)."""
         lin = self.linear_Nspm
-        return (np.stack([self.rebound_low_Nspm - lin, self.bump_low_Nspm - lin]),
-                np.stack([self.rebound_high_Nspm - self.rebound_low_Nspm, self.bump_high_Nspm - self.bump_low_Nspm]),
-                np.stack([self.rebound_knee_mps, self.bump_knee_mps]))
+        zero = np.zeros_like(lin)
+        return Hinges(sign=np.array([1.0, -1.0, 1.0, -1.0]),
+                      offset=np.column_stack([zero, zero, self.bump_knee_mps, self.rebound_knee_mps]),
+                      weight=np.column_stack([self.bump_low_Nspm - lin, -(self.rebound_low_Nspm - lin),
+                                              self.bump_high_Nspm - self.bump_low_Nspm,
+                                              -(self.rebound_high_Nspm - self.rebound_low_Nspm)]))
+
+
+def bump_stop_hinges(gap_m: ArrayLike, rate_Npm: ArrayLike) -> Hinges:
+    """The bump stop as one hinge on the compression s: rate max(s - gap, 0)."""
+    gap, rate = np.broadcast_arrays(np.asarray(gap_m, float), np.asarray(rate_Npm, float))
+    return Hinges(sign=np.ones(1), offset=gap[..., None], weight=rate[..., None])
 
 
 def bump_stop_force_N(compression_m: ArrayLike, gap_m: ArrayLike, rate_Npm: ArrayLike) -> NDArray[np.float64]:
     """Bump-stop force at the wheel [N] (acts like the spring): rate * (compression - gap) once closed."""
-    return np.asarray(rate_Npm, float) * np.maximum(np.asarray(compression_m, float) - gap_m, 0.0)
+    return bump_stop_hinges(gap_m, rate_Npm).force_N(compression_m)
+
+
+def lift_off_hinges() -> Hinges:
+    """The tyre's lift-off correction as one hinge on the total tyre load F: max(-F, 0)."""
+    return Hinges(sign=-np.ones(1), offset=np.zeros(1), weight=np.ones(1))
 
 
 def lift_off_correction_N(total_tire_load_N: ArrayLike) -> NDArray[np.float64]:
     """Force to add to the linear tyre so the contact force cannot pull: max(-F, 0) [N, push up]."""
-    return np.maximum(-np.asarray(total_tire_load_N, float), 0.0)
+    return lift_off_hinges().force_N(total_tire_load_N)

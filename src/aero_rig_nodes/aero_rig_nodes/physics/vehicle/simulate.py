@@ -19,6 +19,7 @@
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -26,10 +27,11 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import ParameterError, PhysicsError
 from ..modal import ModalSimulator, discretise_exact
 from .config import VehicleConfig
-from .corner_forces import bump_stop_force_N, lift_off_correction_N
+from .corner_forces import Hinges, bump_stop_hinges, lift_off_hinges
 from .discrete import CarState, DiscreteCar, run_discrete
 from .mechanics import suspension_matrix, unsprung_matrix
 from .statespace import AeroMode, car_ss, plant_lti
+from .statics import static_tire_load_N
 
 __all__ = ["CarSimulator", "NonlinearCar", "simulate_nonlinear", "substeps_for"]
 
@@ -111,8 +113,65 @@ def substeps_for(config: VehicleConfig, dt_s: float) -> int:
     return int(math.ceil(max(limits)))
 
 
+class HeldForces(NamedTuple):
+    """The nonlinear corner forces folded onto z = [x, u] (state, the tick's inputs).
+
+    hinges = max(rows @ z - offset, 0) (every ``corner_forces.Hinges`` of every corner),
+    forces = weight @ hinges = [suspension (n_c), tyre (n_c)] [N], the plant's held inputs.
+    """
+
+    rows: NDArray[np.float64]      # (n_hinges, n_x + n_u)
+    offset: NDArray[np.float64]    # (n_hinges,)
+    weight: NDArray[np.float64]    # (2 n_c, n_hinges)
+
+
+def _hinged_inputs(config: VehicleConfig) -> list[tuple[Hinges, NDArray[np.float64], NDArray[np.float64] | float, int]]:
+    """Per force that ``config.nonlinear`` switches on: (its hinges, its corner input's rows on
+    z = [x, u] (n_c, n_z), the input's constant (n_c,), the force's place: 0 suspension, 1 tyre).
+
+    The inputs: the compression rate s' = S q' (damper), the compression s = S q (bump stop),
+    the total tyre load static + k_t (road - z_u) + c_t (road' - z_u') (lift-off)."""
+    nc, nl, on = config.n_corners, len(config.loader_names), config.nonlinear
+    s, un = suspension_matrix(config), unsprung_matrix(config)
+    zero_q, zero_u = np.zeros_like(s), np.zeros((nc, 2 * nc + nl))
+    parts = []
+    if "damper_curves" in on:
+        parts.append((config.dampers.deviation_hinges, np.hstack([zero_q, s, zero_u]), 0.0, 0))
+    if "bump_stops" in on:
+        parts.append((bump_stop_hinges(config.bump_stop_gap_m, config.bump_stop_rate_Npm),
+                      np.hstack([s, zero_q, zero_u]), 0.0, 0))
+    if "tire_lift_off" in on:
+        k_t, c_t = np.diag(config.tire_stiffness_Npm), np.diag(config.tire_damping_Nspm)
+        on_u = np.hstack([k_t, np.zeros((nc, nl)), c_t])
+        parts.append((lift_off_hinges(), np.hstack([-k_t @ un, -c_t @ un, on_u]), static_tire_load_N(config), 1))
+    return parts
+
+
+def held_forces(config: VehicleConfig) -> HeldForces:
+    """``HeldForces`` of the forces ``config.nonlinear`` switches on, for the plant state
+    x = [q, q'] and the tick's inputs u = [road (n_c), loader forces, road velocity (n_c)]."""
+    nc, nl = config.n_corners, len(config.loader_names)
+    rows, offset, weight = [np.zeros((0, 2 * config.n_dof + 2 * nc + nl))], [np.zeros(0)], [np.zeros((2 * nc, 0))]
+    for hinges, on_z, const, force in _hinged_inputs(config):
+        n_h = hinges.sign.size
+        off, w = (np.broadcast_to(a, (nc, n_h)) for a in (hinges.offset, hinges.weight))
+        # hinge (c, r) = max(sign_r (on_z[c] z + const_c) - offset_cr, 0), flattened corner-major
+        rows.append((hinges.sign[None, :, None] * on_z[:, None, :]).reshape(nc * n_h, -1))
+        offset.append((off - hinges.sign * np.reshape(const, (-1, 1))).reshape(-1))
+        w_full = np.zeros((2, nc, nc, n_h))
+        w_full[force, np.arange(nc), np.arange(nc)] = w
+        weight.append(w_full.reshape(2 * nc, nc * n_h))
+    return HeldForces(np.vstack(rows), np.concatenate(offset), np.hstack(weight))
+
+
 class NonlinearCar:
-    """Streaming car with held nonlinear corner forces; ``DiscreteCar``'s interface and tick semantics."""
+    """Streaming car with held nonlinear corner forces; ``DiscreteCar``'s interface and tick semantics.
+
+    Folded sub-step: the held forces are ``HeldForces`` (hinges linear in the state and the
+    tick's inputs), so with z = [x, u (road, loader, road velocity), hinges] a sub-step is
+    hinges = max(rows [x, u] - offset, 0), then x <- [Ad | Bd_u | Bd_held W] z: two products
+    and no per-corner array work.
+    """
 
     def __init__(self, config: VehicleConfig, dt_s: float, *, substeps: int | None = None) -> None:
         self.config = config
@@ -122,18 +181,18 @@ class NonlinearCar:
             raise ParameterError(f"substeps = {substeps!r}: must be >= 1")
         sysc = plant_lti(config, corner_forces=True)
         self._lin = DiscreteCar(config, self.dt_s)          # the linear twin (for its CarState layout)
-        self._ad, self._bd, _ = discretise_exact(sysc.A, sysc.B, self.dt_s / self.substeps, "zoh")
-        self._c, self._d = np.asarray(sysc.C, float), np.asarray(sysc.D, float)
+        ad, bd, _ = discretise_exact(sysc.A, sysc.B, self.dt_s / self.substeps, "zoh")
+        c, d = np.asarray(sysc.C, float), np.asarray(sysc.D, float)
         nc, nl = config.n_corners, len(config.loader_names)
         self._nc, self._nl = nc, nl
-        # One product gives what the corner forces need: compression, its rate, wheel heave and rate.
-        s, un = suspension_matrix(config), unsprung_matrix(config)
-        self._rows = np.block([[s, 0 * s], [0 * s, s], [un, 0 * un], [0 * un, un]])   # on x = [q, q']
-        self._damper = config.dampers if "damper_curves" in config.nonlinear else None
-        self._stops = "bump_stops" in config.nonlinear
-        self._lift_off = "tire_lift_off" in config.nonlinear
-        self._x = np.zeros(self._ad.shape[0])
-        self._u = np.zeros(self._bd.shape[1])
+        nx, nu = ad.shape[0], 2 * nc + nl                   # the held forces are the last 2 nc inputs
+        self._held = held_forces(config)
+        w = self._held.weight
+        self._advance = np.ascontiguousarray(np.hstack([ad, bd[:, :nu], bd[:, nu:] @ w]))
+        self._output_rows = np.ascontiguousarray(np.hstack([c, d[:, :nu], d[:, nu:] @ w]))
+        self._z = np.zeros(nx + nu + w.shape[1])            # [x, u, hinges]
+        self._xu, self._x, self._u = self._z[:nx + nu], self._z[:nx], self._z[nx:nx + nu]
+        self._hinges, self._x_next = self._z[nx + nu:], np.zeros(nx)
         self.static_tire_load_N = self._lin.static_tire_load_N
         self.last_corner_forces_N = np.zeros(2 * nc)
         self.reset()
@@ -151,44 +210,32 @@ class NonlinearCar:
         return self._x.copy()
 
     def reset(self, state: ArrayLike | None = None) -> None:
-        self._x[:] = 0.0 if state is None else np.asarray(state, float)
-        self._u[:] = 0.0
+        self._z[:] = 0.0
+        if state is not None:
+            self._x[:] = np.asarray(state, float)
         self._write_outputs()
-
-    def _corner_forces(self, x: NDArray[np.float64], out: NDArray[np.float64]) -> None:
-        """The held forces at state ``x`` into ``out`` = [suspension (n_c), tyre (n_c)] [N]."""
-        cfg, nc = self.config, self._nc
-        s, sd, zu, zud = (self._rows @ x).reshape(4, nc)
-        susp, tyre = out[:nc], out[nc:]
-        susp[:] = 0.0 if self._damper is None else self._damper.deviation_N(sd)
-        if self._stops:
-            susp += bump_stop_force_N(s, cfg.bump_stop_gap_m, cfg.bump_stop_rate_Npm)
-        if self._lift_off:
-            road, road_vel = self._u[:nc], self._u[nc + self._nl:2 * nc + self._nl]
-            total = (self.static_tire_load_N + cfg.tire_stiffness_Npm * (road - zu)
-                     + cfg.tire_damping_Nspm * (road_vel - zud))
-            tyre[:] = lift_off_correction_N(total)
-        else:
-            tyre[:] = 0.0
 
     def step(self, road_m: ArrayLike, loader_force_change_N: ArrayLike,
              road_vel_mps: ArrayLike | None = None) -> CarState:
         nc, nl = self._nc, self._nl
-        u = self._u
+        u, x, x_next, hinges = self._u, self._x, self._x_next, self._hinges
         u[:nc], u[nc:nc + nl] = road_m, loader_force_change_N
-        u[nc + nl:2 * nc + nl] = 0.0 if road_vel_mps is None else road_vel_mps
-        x, held = self._x, u[2 * nc + nl:]
+        u[nc + nl:] = 0.0 if road_vel_mps is None else road_vel_mps
+        rows, offset, weight = self._held
         for _ in range(self.substeps):
-            self._corner_forces(x, held)
-            x = self._ad @ x + self._bd @ u
-        self._x = x
-        self.last_corner_forces_N = u[2 * nc + nl:].copy()
+            # The forces at the sub-step's start, held over it (exponential Euler).
+            np.dot(rows, self._xu, out=hinges)
+            hinges -= offset
+            np.maximum(hinges, 0.0, out=hinges)
+            np.dot(self._advance, self._z, out=x_next)
+            x[:] = x_next
+        self.last_corner_forces_N = weight @ hinges
         self._write_outputs()
         return self._lin.current
 
     def _write_outputs(self) -> None:
-        y = self._lin.output_vector
-        y[:] = self._c @ self._x + self._d @ self._u
+        """y = C x + D u with the last sub-step's held forces (the tick's left limit, as ``DiscreteCar``)."""
+        np.dot(self._output_rows, self._z, out=self._lin.output_vector)
         state = self._lin.current
         np.add(state.tire_load_change_N, self.static_tire_load_N, out=state.tire_load_N)
 
