@@ -62,9 +62,17 @@ def sample_circulatory(wing: WingParams, dt_s: float, method: Method = "tustin",
     return sysc.sample(dt_s, method=method, prewarp_frequency=warp)
 
 
+# Tustin's (Ad, Bd, Cd, Dd) of p / (s + p) are (1 - h, 2 h, 1, h) / (1 + h) with h = p T / 2:
+# numerators = _TUSTIN_ONE + _TUSTIN_H h, all four in one array operation (the loaders reschedule every tick).
+_TUSTIN_ONE = np.array([1.0, 0.0, 1.0, 0.0]).reshape(4, 1)
+_TUSTIN_H = np.array([-1.0, 2.0, 0.0, 1.0]).reshape(4, 1)
+
+
 def wake_discretisation(poles_radps: ArrayLike, dt_s: float, method: Method, prewarp_hz: float | None
                         ) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-    """(Ad, Bd, Cd/c, Dd/c) of c p / (s + p) per lag, elementwise (scipy's gbt for Tustin, exact ZOH)."""
+    """(Ad, Bd, Cd/c, Dd/c) of c p / (s + p) per lag, elementwise (scipy's gbt for Tustin, exact ZOH).
+
+    Tustin's four come as the rows of one (4, n) array for 1-D poles (it unpacks as the tuple)."""
     p = np.asarray(poles_radps, float)
     if method == "zoh":
         ad = np.exp(-p * dt_s)
@@ -72,8 +80,10 @@ def wake_discretisation(poles_radps: ArrayLike, dt_s: float, method: Method, pre
     if method != "tustin":
         raise ParameterError(f"method = {method!r}: must be 'tustin' or 'zoh'")
     t = dt_s if prewarp_hz is None else np.tan(np.pi * prewarp_hz * dt_s) / (np.pi * prewarp_hz)
-    den = 1.0 + 0.5 * p * t
-    return (1.0 - 0.5 * p * t) / den, t * p / den, 1.0 / den, 0.5 * t * p / den
+    h = p.reshape(-1) * (0.5 * t)             # = 0.5 p t exactly (a power of two), as scipy's gbt rounds it
+    out = _TUSTIN_ONE + _TUSTIN_H * h
+    out /= 1.0 + h
+    return out.reshape((4,) + p.shape)
 
 
 def circulatory_frf_discrete(wing: WingParams, dt_s: float, method: Method, freqs_hz: ArrayLike,
