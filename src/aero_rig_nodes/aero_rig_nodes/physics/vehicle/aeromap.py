@@ -81,11 +81,17 @@ class AeroMap:
 
     def downforce_at(self, front_m: float, rear_m: float, speed_mps: float,
                      density_kgpm3: float) -> tuple[float, float]:
-        """``downforce_N`` at one point, as floats (the loaders' per-tick path: no array work)."""
+        """``downforce_N`` at one point, as floats (no array work)."""
+        k = self.scale(speed_mps, density_kgpm3)
+        front, rear = self.table_at(front_m, rear_m)
+        return k * front, k * rear
+
+    def table_at(self, front_m: float, rear_m: float) -> tuple[float, float]:
+        """The table's (front, rear) [N] at one point (clipped to the grid), at its reference
+        speed and density: the loaders' per-tick path, which keeps the scale of its speed."""
         f = min(max(float(front_m), self._lo[0]), self._hi[0])
         r = min(max(float(rear_m), self._lo[1]), self._hi[1])
-        k = self.scale(speed_mps, density_kgpm3)
-        return (k * float(self._splines[0](f, r, grid=False)), k * float(self._splines[1](f, r, grid=False)))
+        return float(self._splines[0](f, r, grid=False)), float(self._splines[1](f, r, grid=False))
 
     def linearise(self, front_m: float, rear_m: float, speed_mps: float, density_kgpm3: float) -> AeroMapLinear:
         """Forces, balance and the 2x2 stiffness (spline derivatives) at one point.

@@ -42,6 +42,7 @@ whatever g, so a gain change does not step the car off its platform.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -54,7 +55,7 @@ from .aero_terms import aero_terms
 from .config import VehicleConfig
 from .geometry import LoaderSplit
 
-__all__ = ["LoaderLoad", "CarAeroLoads", "LoaderModel", "actuator_pole"]
+__all__ = ["LoaderLoad", "WakeBank", "CarAeroLoads", "LoaderModel", "actuator_pole"]
 
 
 class LoaderLoad(NamedTuple):
@@ -75,6 +76,70 @@ class LoaderLoad(NamedTuple):
 def actuator_pole(bandwidth_hz: float, dt_s: float) -> float:
     """e^(-2 pi f_bw dt): the force loop's discrete pole (0 for an ideal loader)."""
     return float(np.exp(-2.0 * np.pi * bandwidth_hz * dt_s)) if bandwidth_hz > 0 else 0.0
+
+
+class WakeBank(NamedTuple):
+    """Every strip's wake filter at the scheduled speed (``CarAeroLoads.bank``; n_s strips, n_lag lags).
+
+    Per strip: downwash = pitch_u q + downwash_vel v; circulatory = sum(cd * w) + dd * downwash;
+    then w <- ad * w + bd * downwash.
+    """
+
+    gain: NDArray[np.float64]       # (n_s,): kappa c_a at this speed
+    vel_gain: NDArray[np.float64]   # (n_s,): inc m_a U
+    pitch_u: NDArray[np.float64]    # (n_s, n_body): U theta term of the downwash
+    ad: NDArray[np.float64]         # (n_s, n_lag)
+    bd: NDArray[np.float64]         # (n_s, n_lag)
+    cd: NDArray[np.float64]         # (n_s, n_lag): output row, lag weights and gain folded in
+    dd: NDArray[np.float64]         # (n_s,): feedthrough, gain folded in
+
+
+class _LoaderTick:
+    """Loader j's tick as one product: [circ / r, unsteady / r, added, inertial, w_next] = M z,
+    z = [w, r q, v, acc, ax, ay], with w every strip's wake states (flat) and r = U / U_trim.
+
+    ``CarAeroLoads.step`` folded for one loader (tested). The speed enters in three ways: the
+    gains kappa c_a and m_a U are proportional to U (so the circulatory and unsteady forces
+    are r times the products), the downwash's U theta term is linear in U (so z holds r q),
+    and the lags' discretisation at the poles a_i U / b, which is all that M keeps of the
+    speed (``at_speed``). Rows of M, at the trim speed's gains and downwash (a0 [q, v]):
+
+        circ / r = K cd . w + (L0 + dd L1) . [r q, v];   w_next = ad w + bd a0 [r q, v]
+        unsteady / r = u_trim v_pitch;   added = am . acc;   inertial = ia . [ax, ay]
+    """
+
+    def __init__(self, loads: "CarAeroLoads", j: int) -> None:
+        t, nb, n_lag = loads._terms, loads.config.n_body, loads._n_lag
+        share = loads.share_qc[j]
+        n_w = share.size * n_lag
+        a0 = np.hstack([t.downwash_disp, t.downwash_vel])                  # downwash at the trim speed
+        a = np.repeat(a0, n_lag, axis=0)                                   # ... per wake state
+        k = (share[:, None] * t.lags.weights[None, :] * t.circ_gain_Nspm[:, None]).ravel()
+        self._k, self._l1, self._a_t = k, k[:, None] * a, np.ascontiguousarray(a.T)
+        self._l0 = (share * t.circ_gain_Nspm * t.lags.feedthrough) @ a0
+        m = self.matrix = np.zeros((4 + n_w, n_w + 3 * nb + 2))
+        self._cw, self._lc = m[0, :n_w], m[0, n_w:n_w + 2 * nb]
+        self._ad = np.einsum("ii->i", m[4:, :n_w])                         # M's diagonal block (a view)
+        self._bw_t = m[4:, n_w:n_w + 2 * nb].T
+        am = loads.share_mid[j] @ (t.added_mass_kg[:, None] * t.mid_rows)
+        if nb == 3:
+            am[1] -= loads.share_pitch_moment[j] * t.pure_moment_kgm2.sum()
+            m[1, n_w + nb + 1] = loads.share_34[j] @ t.vel_gain_Nsprad
+            m[3, -2:] = loads.share_inertial[j]
+        m[2, n_w + 2 * nb:n_w + 3 * nb] = am
+        self.out = np.zeros(4 + n_w)
+        self.speed_mps = np.nan
+
+    def at_speed(self, speed_mps: float, lag: tuple[NDArray, ...]) -> None:
+        """M for U = ``speed_mps``; ``lag``: the flat (ad, bd, cd, dd) of ``wake_discretisation``
+        at the scheduled poles."""
+        ad, bd, cd, dd = lag
+        np.multiply(self._k, cd, out=self._cw)
+        np.dot(dd, self._l1, out=self._lc)
+        self._lc += self._l0
+        np.multiply(self._a_t, bd, out=self._bw_t)
+        self._ad[:] = ad
+        self.speed_mps = speed_mps
 
 
 class CarAeroLoads:
@@ -103,9 +168,16 @@ class CarAeroLoads:
         self.share_pitch_moment = (split.matrix[:, 1] if config.n_body == 3   # per N m of pure pitch moment
                                    else np.zeros(split.matrix.shape[0]))
         self.trim_N = self.share_axle @ config.trim_downforce_N
-        n_s, n_lag = t.n_strips, t.lags.a.size
+        n_s, n_lag, nb = t.n_strips, t.lags.a.size, config.n_body
         self._n_lag = n_lag
-        self._w = np.zeros((n_s, n_lag))
+        # The wake lags' poles a_i U / b are linear in U: scheduled as the trim speed's times U / U_trim.
+        self._poles_trim = t.lag_poles_radps().reshape(-1)
+        # z = [wake states (flat), q, v, acc, ax, ay]: what one loader's tick multiplies (``_LoaderTick``).
+        self._z = np.zeros(n_s * n_lag + 3 * nb + 2)
+        n_w = n_s * n_lag
+        self._z_w, self._z_body, self._z_q = self._z[:n_w], self._z[n_w:n_w + 3 * nb], self._z[n_w:n_w + nb]
+        self._w = self._z_w.reshape(n_s, n_lag)                            # the same states per strip (a view)
+        self._ticks: dict[int, _LoaderTick] = {}
         self._speed = np.nan
         self.reschedule(config.air_speed_mps)
         self.reset()
@@ -119,78 +191,77 @@ class CarAeroLoads:
                          model=cfg.theodorsen_model)
 
     def reschedule(self, speed_mps: float) -> None:
-        """Gains and discrete wake lags for the air speed ``speed_mps`` (no-op if unchanged)."""
+        """Discrete wake lags and map scale for the air speed ``speed_mps`` (no-op if unchanged).
+
+        Only what a speed change changes is computed here (the lags' discretisation at the
+        scaled poles); the whole bank (``bank``) and each loader's rows are formed from it
+        when first asked at this speed."""
         if speed_mps == self._speed:
             return
-        if not (np.isfinite(speed_mps) and speed_mps > 0):
+        if not (math.isfinite(speed_mps) and speed_mps > 0):
             raise ParameterError(f"air speed = {speed_mps!r}: must be > 0")
-        t, cfg = self._terms, self.config
+        cfg = self.config
         ratio = speed_mps / cfg.air_speed_mps
         self._speed, self._ratio = float(speed_mps), ratio
-        self._gain = t.circ_gain_Nspm * ratio                   # kappa c_a at this speed
-        self._vel_gain = t.vel_gain_Nsprad * ratio              # inc m_a U
-        self._pitch_u = t.downwash_disp * ratio                 # U theta term of the downwash
-        poles = t.lag_poles_radps() * ratio
-        ad, bd, cd, dd = wake_discretisation(poles, self.dt_s, self.method, self.prewarp_hz)
-        weights = t.lags.weights[None, :] * self._gain[:, None]
-        self._ad, self._bd = ad, bd
-        self._cd = cd * weights
-        self._dd = self._gain * t.lags.feedthrough + (dd * weights).sum(axis=1)
+        self._lag = wake_discretisation(self._poles_trim * ratio, self.dt_s, self.method, self.prewarp_hz)
         if cfg.aero_map is None:
             self._map_scale = ratio**2
         else:
             self._map_scale = cfg.aero_map.scale(self._speed, cfg.air_density_kgpm3)
-        self._rows = {}  # one loader's rows, rebuilt for this speed when asked (``step_one``)
+        self._bank: WakeBank | None = None
+
+    @property
+    def bank(self) -> WakeBank:
+        """Every strip's filter and gains at the scheduled speed (``step``, ``loop.car_loop_ss``)."""
+        if self._bank is None:
+            t, ratio = self._terms, self._ratio
+            shape = self._w.shape
+            ad, bd, cd, dd = (a.reshape(shape) for a in self._lag)
+            gain = t.circ_gain_Nspm * ratio                                # kappa c_a at this speed
+            weights = t.lags.weights[None, :] * gain[:, None]
+            self._bank = WakeBank(gain, t.vel_gain_Nsprad * ratio, t.downwash_disp * ratio, ad, bd, cd * weights,
+                                  gain * t.lags.feedthrough + (dd * weights).sum(axis=1))
+        return self._bank
 
     def reset(self) -> None:
-        self._w[:] = 0.0
+        self._z_w[:] = 0.0
 
-    def _one_loader_rows(self, j: int) -> tuple:
-        """Loader j's parts as rows on [q, v] (and acc, ax/ay): ``step`` folded for one loader.
-
-        circulatory_j = cw . w + lc . [q, v];  w' = ad * w + Bw [q, v] (the wake lags, flat);
-        unsteady_j = u v_pitch;  added_j = am . acc;  inertial_j = ia . [ax, ay].
-        """
-        t, nb = self._terms, self.config.n_body
-        a_dw = np.hstack([self._pitch_u, t.downwash_vel])                  # downwash = a_dw [q, v]
-        cw = (self.share_qc[j][:, None] * self._cd).ravel()
-        lc = (self.share_qc[j] * self._dd) @ a_dw
-        bw = np.repeat(a_dw, self._n_lag, axis=0) * self._bd.ravel()[:, None]
-        am = self.share_mid[j] @ (t.added_mass_kg[:, None] * t.mid_rows)
-        if nb == 3:
-            am = am.copy()
-            am[1] -= self.share_pitch_moment[j] * t.pure_moment_kgm2.sum()
-            u = float(self.share_34[j] @ self._vel_gain)
-            ia = self.share_inertial[j].copy()
-        else:
-            u, ia = 0.0, np.zeros(2)
-        return cw, lc, self._ad.ravel().copy(), bw, am, u, ia, self.share_axle[j]
-
-    def step_one(self, j: int, q: NDArray, v: NDArray, acc: NDArray, ride_height_change_m: NDArray,
+    def step_one(self, j: int, q: ArrayLike, v: ArrayLike, acc: ArrayLike, ride_height_change_m: ArrayLike,
                  speed_mps: float | None = None, ax: float = 0.0, ay: float = 0.0) -> tuple[float, ...]:
         """``step`` for loader j alone (the node's per-tick path: no work for the other loaders).
 
         Returns (steady, circulatory, unsteady_velocity, added_mass, inertial, demand) [N];
-        the wake states advance exactly as in ``step`` (same maths, folded into rows).
+        the wake states advance exactly as in ``step`` (same maths, folded into one product).
         """
         self.reschedule(self.config.air_speed_mps if speed_mps is None else speed_mps)
-        rows = self._rows.get(j)
-        if rows is None:
-            rows = self._rows[j] = self._one_loader_rows(j)
-        cw, lc, ad, bw, am, u, ia, share_axle = rows
-        qv = np.concatenate((q, v))
-        w = self._w.reshape(-1)
-        circ = float(cw @ w + lc @ qv)
-        self._w = (ad * w + bw @ qv).reshape(self._w.shape)
-        steady = float(share_axle @ self.axle_downforce_N(ride_height_change_m))
-        unsteady = u * float(v[1]) if v.size == 3 else 0.0
-        inertial = float(ia[0] * ax + ia[1] * ay)
-        added = float(am @ acc)
+        tick = self._ticks.get(j)
+        if tick is None:
+            tick = self._ticks[j] = _LoaderTick(self, j)
+        if tick.speed_mps != self._speed:
+            tick.at_speed(self._speed, self._lag)
+        z, out, ratio = self._z, tick.out, self._ratio
+        np.concatenate((q, v, acc), out=self._z_body)
+        self._z_q *= ratio
+        z[-2], z[-1] = ax, ay
+        np.dot(tick.matrix, z, out=out)
+        self._z_w[:] = out[4:]
+        circ, unsteady, added, inertial = out[:4].tolist()
+        circ, unsteady = ratio * circ, ratio * unsteady
+        steady = self.steady_one_N(j, ride_height_change_m)
         return steady, circ, unsteady, added, inertial, steady + circ + unsteady + inertial
 
     @property
     def wake_state(self) -> NDArray[np.float64]:
         return self._w.copy()
+
+    def steady_one_N(self, j: int, ride_height_change_m: ArrayLike) -> float:
+        """Loader j's share of the steady axle downforce [N] (``axle_downforce_N``), in floats."""
+        cfg, share, k = self.config, self.share_axle[j], self._map_scale
+        if cfg.aero_map is None:
+            return float(share @ (cfg.trim_downforce_N * k))
+        rh, change = cfg.trim_ride_height_m, ride_height_change_m
+        front, rear = cfg.aero_map.table_at(rh[0] + change[0], rh[1] + change[1])
+        return float(share[0]) * (k * front) + float(share[1]) * (k * rear)
 
     def axle_downforce_N(self, ride_height_change_m: ArrayLike) -> NDArray[np.float64]:
         """Steady axle downforce [N] at trim ride height + change, at the scheduled speed."""
@@ -199,23 +270,22 @@ class CarAeroLoads:
             return cfg.trim_downforce_N * self._map_scale
         rh = cfg.trim_ride_height_m
         change = ride_height_change_m
-        return np.array(cfg.aero_map.downforce_at(rh[0] + change[0], rh[1] + change[1], self._speed,
-                                                  cfg.air_density_kgpm3))
+        return self._map_scale * np.array(cfg.aero_map.table_at(rh[0] + change[0], rh[1] + change[1]))
 
     def step(self, chassis_disp: ArrayLike, chassis_vel: ArrayLike, chassis_acc: ArrayLike,
              ride_height_change_m: ArrayLike, speed_mps: float | None = None,
              longitudinal_acc_mps2: float = 0.0, lateral_acc_mps2: float = 0.0) -> dict[str, NDArray[np.float64]]:
         """One tick: the load parts per loader [N]; the wake states advance."""
         self.reschedule(self.config.air_speed_mps if speed_mps is None else speed_mps)
-        t = self._terms
+        t, b = self._terms, self.bank
         q, v, acc = (np.asarray(a, float) for a in (chassis_disp, chassis_vel, chassis_acc))
-        downwash = self._pitch_u @ q + t.downwash_vel @ v                     # (n_strips,) m/s
-        circ = (self._cd * self._w).sum(axis=1) + self._dd * downwash          # per strip, N
-        self._w = self._ad * self._w + self._bd * downwash[:, None]
+        downwash = b.pitch_u @ q + t.downwash_vel @ v                         # (n_strips,) m/s
+        circ = (b.cd * self._w).sum(axis=1) + b.dd * downwash                  # per strip, N
+        self._w[:] = b.ad * self._w + b.bd * downwash[:, None]
         parts = {"steady_N": self.share_axle @ self.axle_downforce_N(ride_height_change_m),
                  "circulatory_N": self.share_qc @ circ}
         if self.config.n_body == 3:
-            parts["unsteady_velocity_N"] = self.share_34 @ (self._vel_gain * v[1])
+            parts["unsteady_velocity_N"] = self.share_34 @ (b.vel_gain * v[1])
             parts["inertial_N"] = self.share_inertial @ np.array([longitudinal_acc_mps2, lateral_acc_mps2])
             moment = -(t.pure_moment_kgm2 * acc[1]).sum()
         else:
@@ -253,9 +323,9 @@ class LoaderModel:
              ride_height_change_m: ArrayLike, speed_mps: float | None = None,
              longitudinal_acc_mps2: float = 0.0, lateral_acc_mps2: float = 0.0) -> LoaderLoad:
         j = self.loader_id
-        q, v, a, rh = (np.asarray(x, float) for x in (chassis_disp, chassis_vel, chassis_acc, ride_height_change_m))
         steady, circ, unsteady, added, inertial, demand = self.loads.step_one(
-            j, q, v, a, rh, speed_mps, longitudinal_acc_mps2, lateral_acc_mps2)
+            j, chassis_disp, chassis_vel, chassis_acc, ride_height_change_m, speed_mps,
+            longitudinal_acc_mps2, lateral_acc_mps2)
         if self.variation_gain != 1.0:
             demand = self.trim_N + self.variation_gain * (demand - self.trim_N)
         target = min(max(demand, -self.force_limit_N), self.force_limit_N)

@@ -43,18 +43,18 @@ def loop_labels(config: VehicleConfig) -> list[str]:
 
 def _demand_rows(config: VehicleConfig, loads: CarAeroLoads, nx: int) -> tuple[NDArray, ...]:
     """Loader demand - trim = Lx x_k + Lw z_k + Lr r_(k-1) + La [ax, ay] (the linearised loads)."""
-    nb, t = config.n_body, loads._terms
+    nb, t, bank = config.n_body, loads._terms, loads.bank
     n_l = loads.trim_N.size
     lx = np.zeros((n_l, nx))
     pos, vel = slice(0, nb), slice(config.n_dof, config.n_dof + nb)
     # Circulatory: shares_qc (dd * downwash); downwash = pitch_u q_b + downwash_vel q_b'.
-    lx[:, pos] += loads.share_qc @ (loads._dd[:, None] * loads._pitch_u)
-    lx[:, vel] += loads.share_qc @ (loads._dd[:, None] * t.downwash_vel)
-    lw = np.hstack([loads.share_qc[:, [i]] * loads._cd[i] for i in range(t.n_strips)]) if t.n_strips else \
+    lx[:, pos] += loads.share_qc @ (bank.dd[:, None] * bank.pitch_u)
+    lx[:, vel] += loads.share_qc @ (bank.dd[:, None] * t.downwash_vel)
+    lw = np.hstack([loads.share_qc[:, [i]] * bank.cd[i] for i in range(t.n_strips)]) if t.n_strips else \
         np.zeros((n_l, 0))
     la = np.zeros((n_l, 2))
     if nb == 3:
-        lx[:, config.n_dof + 1] += loads.share_34 @ loads._vel_gain
+        lx[:, config.n_dof + 1] += loads.share_34 @ bank.vel_gain
         la = loads.share_inertial
     lr = np.zeros((n_l, config.n_corners))
     if config.aero_map is not None:
@@ -99,10 +99,11 @@ def car_loop_ss(config: VehicleConfig, dt_s: float, method: Method = "tustin", p
     if nw:
         wq = np.zeros((n_s, nx))
         nb = config.n_body
-        wq[:, :nb], wq[:, config.n_dof:config.n_dof + nb] = loads._pitch_u, loads._terms.downwash_vel
+        bank = loads.bank
+        wq[:, :nb], wq[:, config.n_dof:config.n_dof + nb] = bank.pitch_u, loads._terms.downwash_vel
         rows = np.repeat(np.arange(n_s), n_lag)
-        a[iz:iz + nw, iz:iz + nw] = np.diag(loads._ad.reshape(-1))
-        a[iz:iz + nw, ix:ix + nx] = loads._bd.reshape(-1, 1) * wq[rows]
+        a[iz:iz + nw, iz:iz + nw] = np.diag(bank.ad.reshape(-1))
+        a[iz:iz + nw, ix:ix + nx] = bank.bd.reshape(-1, 1) * wq[rows]
     a[i_f:i_f + n_l], b[i_f:i_f + n_l] = fk, fk_e
     b[ir:ir + nc, :nc] = np.eye(nc)
     for i in range(nd):
