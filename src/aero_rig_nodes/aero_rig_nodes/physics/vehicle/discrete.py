@@ -53,18 +53,17 @@ class ZohStepper:
         self.c, self.d = np.ascontiguousarray(c), np.ascontiguousarray(d)
         self.cy, self.dy = np.ascontiguousarray(c @ self.ad), np.ascontiguousarray(c @ self.bd + d)
         n, p = self.ad.shape[0], c.shape[0]
-        self.x, self._xn, self._tmp = np.zeros(n), np.zeros(n), np.zeros(n)
-        self.u, self.y, self._ytmp = np.zeros(self.bd.shape[1]), np.zeros(p), np.zeros(p)
+        # One product per step: [y; x_next] = [[Cy, Dy], [Ad, Bd]] [x; u]. x, u and y are views
+        # into fixed buffers (y first, so the outputs' buffer is the product's).
+        self._step_matrix = np.ascontiguousarray(np.block([[self.cy, self.dy], [self.ad, self.bd]]))
+        self._xu, self._yx = np.zeros(n + self.bd.shape[1]), np.zeros(p + n)
+        self.x, self.u = self._xu[:n], self._xu[n:]
+        self.y, self._x_next = self._yx[:p], self._yx[p:]
 
     def step(self) -> NDArray[np.float64]:
         """Advance with the inputs in ``self.u``; return ``self.y`` (the outputs after the step)."""
-        np.dot(self.cy, self.x, out=self.y)
-        np.dot(self.dy, self.u, out=self._ytmp)
-        self.y += self._ytmp
-        np.dot(self.ad, self.x, out=self._xn)
-        np.dot(self.bd, self.u, out=self._tmp)
-        self._xn += self._tmp
-        self.x, self._xn = self._xn, self.x
+        np.dot(self._step_matrix, self._xu, out=self._yx)
+        self.x[:] = self._x_next
         return self.y
 
     def output_now(self) -> NDArray[np.float64]:
