@@ -55,3 +55,20 @@ def test_linear_interpolation_of_a_two_point_grid(paper_params: CarParams) -> No
     lin = flat.linearise(0.05, 0.05, 50.0, 1.204)
     assert lin.front_N == pytest.approx(490.522242) and np.allclose(lin.stiffness_Npm, 0.0, atol=1e-6)
     assert lin.balance_front == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize("name", ["f4_single_seater", "paper_corners"])
+def test_one_point_evaluation_is_the_spline(name: str) -> None:
+    """``table_at`` (the spline as its polynomial on the point's knot cell, the loaders' path)
+    equals fitpack's evaluation of the same spline, inside, on the knots and clipped outside."""
+    amap = AeroMap(CarParams.named(name).aero.map)
+    rng = np.random.default_rng(4)
+    lo_f, hi_f, lo_r, hi_r = amap.front_grid_m[0], amap.front_grid_m[-1], amap.rear_grid_m[0], amap.rear_grid_m[-1]
+    pts = [(f, r) for f in amap.front_grid_m for r in amap.rear_grid_m]
+    pts += list(zip(rng.uniform(lo_f - 0.01, hi_f + 0.01, 300), rng.uniform(lo_r - 0.01, hi_r + 0.01, 300)))
+    for f, r in pts:
+        ref = np.ravel(amap.downforce_N(f, r, amap.params.reference_speed_mps, amap.params.reference_density_kgpm3))
+        assert amap.table_at(f, r) == pytest.approx(ref, rel=1e-13)
+    speed, rho = 61.0, 1.19
+    ref = np.ravel(amap.downforce_N(0.03, 0.05, speed, rho))
+    assert amap.downforce_at(0.03, 0.05, speed, rho) == pytest.approx(ref, rel=1e-13)

@@ -171,3 +171,20 @@ def test_wingless_aero_models_load_the_steady_map_only(race: VehicleConfig, mode
     assert demand == pytest.approx(steady, abs=1e-9)
     # and the same pitch moment as the axle loads (the lever rule, written out)
     assert (race.loader_x_m * steady).sum() == pytest.approx((race.axle_x_m * axle).sum(), rel=1e-10, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", ["f4_single_seater", "paper_corners"])
+def test_a_car_at_rest_at_the_trim_speed_feels_exactly_its_trim_load(name: str) -> None:
+    """No rounding residue at rest: each loader's demand is its trim load exactly, so the plant
+    (whose inputs are changes from trim) stays exactly at rest, with or without the map."""
+    from aero_rig_nodes.physics.vehicle import CarParams
+
+    cfg = VehicleConfig.from_car_params(CarParams.named(name), name)
+    for config in (cfg, cfg.with_(aero_map=None)):
+        for j in range(3):
+            model = LoaderModel(j, config, 1e-3)
+            for _ in range(3):
+                load = model.step(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(2))
+                assert load.applied_change_N == 0.0 and load.demand_N == model.trim_N
+        whole = CarAeroLoads(config, 1e-3).step(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(2))
+        assert np.array_equal(whole["demand_N"], CarAeroLoads(config, 1e-3).trim_N)

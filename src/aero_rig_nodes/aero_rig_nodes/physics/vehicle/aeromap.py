@@ -5,6 +5,9 @@
 * The table is interpolated by ``scipy.interpolate.RectBivariateSpline`` (cubic by
   default, degree lowered where the grid has too few points); ride heights outside the
   grid are **clipped to its edges**, as rig software does, so the force is flat there.
+  At one point (``table_at``, the loaders' per-tick path) the same spline is evaluated as
+  its polynomial on the point's knot cell (``_CellPolynomials``): one small product for
+  both axles, equal to fitpack's evaluation to rounding (tested).
 * Ride height = height of the body at the axle line (on the centre line) minus the road
   under that axle, which on the rig is the mean of that axle's two posts.
 * Forces act at the axle lines on the centre line; aero balance = front / total.
@@ -23,6 +26,8 @@ negative when downforce grows as the car goes down, i.e. a destabilising spring)
 
 from __future__ import annotations
 
+from bisect import bisect_right
+from functools import cached_property
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -43,6 +48,47 @@ class AeroMapLinear(NamedTuple):
     rear_N: float
     balance_front: float
     stiffness_Npm: NDArray[np.float64]
+
+
+def _basis_pieces(knots: NDArray[np.float64], degree: int) -> tuple[list[float], NDArray[np.float64]]:
+    """(starts, coefficients): each knot interval's left end and, on it, every B-spline of the
+    basis as a polynomial in (x - start), highest power first: (n_intervals, degree + 1, n_basis)."""
+    from scipy.interpolate import BSpline, PPoly
+
+    unit = np.eye(knots.size - degree - 1)
+    pieces = [PPoly.from_spline(BSpline(knots, row, degree)) for row in unit]
+    keep = np.flatnonzero(np.diff(pieces[0].x) > 0)          # the intervals of non-zero length
+    coeffs = np.stack([p.c[:, keep] for p in pieces], axis=-1)  # (degree + 1, n_intervals, n_basis)
+    return pieces[0].x[keep].tolist(), coeffs.transpose(1, 0, 2)
+
+
+class _CellPolynomials:
+    """Both axles' splines (same knots: the same grid and degrees) as one polynomial per knot
+    cell: S(f, r) = sum_mn a_mn (f - f_i)^m (r - r_j)^n, a from the B-spline coefficients."""
+
+    def __init__(self, splines: list["RectBivariateSpline"]) -> None:
+        (tx, ty), (kx, ky) = splines[0].get_knots(), splines[0].degrees
+        self.degrees = (kx, ky)
+        self.starts_f, px = _basis_pieces(tx, kx)
+        self.starts_r, py = _basis_pieces(ty, ky)
+        c = np.stack([s.get_coeffs().reshape(px.shape[-1], py.shape[-1]) for s in splines])  # (2, n_bf, n_br)
+        cells = np.einsum("amx,sxy,bny->abmns", px, c, py)       # (n_cells_f, n_cells_r, kx+1, ky+1, 2)
+        self._cells = cells.reshape(cells.shape[0], cells.shape[1], -1, 2)
+
+    def at(self, f: float, r: float) -> tuple[float, float]:
+        """Both splines at a point inside the grid."""
+        i, j = bisect_right(self.starts_f, f) - 1, bisect_right(self.starts_r, r) - 1
+        pf, pr = _powers(f - self.starts_f[i], self.degrees[0]), _powers(r - self.starts_r[j], self.degrees[1])
+        front, rear = (np.array([a * b for a in pf for b in pr]) @ self._cells[i, j]).tolist()
+        return front, rear
+
+
+def _powers(d: float, degree: int) -> list[float]:
+    """[d^degree, ..., d, 1]."""
+    out = [1.0]
+    for _ in range(degree):
+        out.append(out[-1] * d)
+    return out[::-1]
 
 
 class AeroMap:
@@ -91,7 +137,11 @@ class AeroMap:
         speed and density: the loaders' per-tick path, which keeps the scale of its speed."""
         f = min(max(float(front_m), self._lo[0]), self._hi[0])
         r = min(max(float(rear_m), self._lo[1]), self._hi[1])
-        return float(self._splines[0](f, r, grid=False)), float(self._splines[1](f, r, grid=False))
+        return self._cell_polynomials.at(f, r)
+
+    @cached_property
+    def _cell_polynomials(self) -> _CellPolynomials:
+        return _CellPolynomials(self._splines)
 
     def linearise(self, front_m: float, rear_m: float, speed_mps: float, density_kgpm3: float) -> AeroMapLinear:
         """Forces, balance and the 2x2 stiffness (spline derivatives) at one point.

@@ -168,6 +168,11 @@ class CarAeroLoads:
         self.share_pitch_moment = (split.matrix[:, 1] if config.n_body == 3   # per N m of pure pitch moment
                                    else np.zeros(split.matrix.shape[0]))
         self.trim_N = self.share_axle @ config.trim_downforce_N
+        self._trim_one, self._share_axle_one = self.trim_N.tolist(), self.share_axle.tolist()   # for ``step_one``
+        if config.aero_map is not None:                # the map at trim, for its change from trim
+            self._trim_rh = tuple(config.trim_ride_height_m.tolist())
+            self._map_at_trim = config.aero_map.table_at(*self._trim_rh)
+            self._map_scale_trim = config.aero_map.scale(config.air_speed_mps, config.air_density_kgpm3)
         n_s, n_lag, nb = t.n_strips, t.lags.a.size, config.n_body
         self._n_lag = n_lag
         # The wake lags' poles a_i U / b are linear in U: scheduled as the trim speed's times U / U_trim.
@@ -255,22 +260,29 @@ class CarAeroLoads:
         return self._w.copy()
 
     def steady_one_N(self, j: int, ride_height_change_m: ArrayLike) -> float:
-        """Loader j's share of the steady axle downforce [N] (``axle_downforce_N``), in floats."""
-        cfg, share, k = self.config, self.share_axle[j], self._map_scale
-        if cfg.aero_map is None:
-            return float(share @ (cfg.trim_downforce_N * k))
-        rh, change = cfg.trim_ride_height_m, ride_height_change_m
-        front, rear = cfg.aero_map.table_at(rh[0] + change[0], rh[1] + change[1])
-        return float(share[0]) * (k * front) + float(share[1]) * (k * rear)
+        """Loader j's share of ``axle_downforce_N`` [N], in floats: its trim load plus its share
+        of the map's change (at rest at the trim speed exactly its trim load, as ``step``'s)."""
+        if self.config.aero_map is None:
+            return self._trim_one[j] * self._map_scale
+        front, rear = self._axle_change_N(ride_height_change_m)
+        share = self._share_axle_one[j]
+        return self._trim_one[j] + share[0] * front + share[1] * rear
 
     def axle_downforce_N(self, ride_height_change_m: ArrayLike) -> NDArray[np.float64]:
         """Steady axle downforce [N] at trim ride height + change, at the scheduled speed."""
         cfg = self.config
         if cfg.aero_map is None:
             return cfg.trim_downforce_N * self._map_scale
-        rh = cfg.trim_ride_height_m
-        change = ride_height_change_m
-        return self._map_scale * np.array(cfg.aero_map.table_at(rh[0] + change[0], rh[1] + change[1]))
+        return cfg.trim_downforce_N + np.array(self._axle_change_N(ride_height_change_m))
+
+    def _axle_change_N(self, ride_height_change_m: ArrayLike) -> tuple[float, float]:
+        """The map's (front, rear) [N] at trim ride height + change and the scheduled speed, less
+        the map at trim ride height and speed: exactly zero there, so a car at rest at the trim
+        speed feels exactly its trim load (the plant's inputs are changes from trim)."""
+        (rh_f, rh_r), change = self._trim_rh, ride_height_change_m
+        front, rear = self.config.aero_map.table_at(rh_f + change[0], rh_r + change[1])
+        k, k_trim, (front_trim, rear_trim) = self._map_scale, self._map_scale_trim, self._map_at_trim
+        return k * front - k_trim * front_trim, k * rear - k_trim * rear_trim
 
     def step(self, chassis_disp: ArrayLike, chassis_vel: ArrayLike, chassis_acc: ArrayLike,
              ride_height_change_m: ArrayLike, speed_mps: float | None = None,
