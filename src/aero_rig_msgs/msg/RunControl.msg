@@ -12,3 +12,4 @@ uint8 state
 uint64 beat              # heartbeat counter
 uint64 ticks_planned     # ticks the test plan has (0: not known yet)
 string test              # one-line description of the test
+string[] exited          # with STOP: the run's nodes that exited early (their readers never acknowledge)

@@ -126,8 +126,8 @@ def finish(station: Station, nodes: list[NodeProcess], args: argparse.Namespace)
     from aero_rig_nodes.run import decide
 
     sup = station.node
-    sup.stop()
     ended_early = early_exits(nodes)
+    sup.stop(exited=list(ended_early))
     for _ in range(4):  # let the last ticks and events arrive
         station.spin(0.05)
     codes = stop_nodes([n for n in nodes if n.executable != "bag_logger"], spin=station.spin)
@@ -141,7 +141,10 @@ def finish(station: Station, nodes: list[NodeProcess], args: argparse.Namespace)
         # ours says why (it is the run's story; the bag is not a passed run either way).
         return summary
     sup.publish_summary(summary)
-    sup.summary_pub.wait_for_all_acked(_duration(2.0))
+    # A node that exited early still reads rig_events until its DDS lease ends (6 s) and never
+    # acknowledges; the recorder, the reader that matters, acks in milliseconds, and what is
+    # still in flight it takes while it drains at its stop.
+    sup.summary_pub.wait_for_all_acked(_duration(0.5 if ended_early else 2.0))
     code = stop_node(logger, spin=station.spin)
     stored = _stored_summary(args.bag)
     if stored is None or stored.verdict == "incomplete":

@@ -134,12 +134,26 @@ class RigNode(Node):
         for topic, count in self.published().items():
             self.events.publish(0, "published", self.resolve_topic_name(topic), value=float(count), log=False)
         budget_s = FLUSH_WAIT_S if self.supervisor_alive() else ORPHAN_FLUSH_WAIT_S
-        end = time.monotonic() + budget_s  # one budget for all publishers, not one each
+        start = time.monotonic()  # one budget for all publishers, not one each
         for pub in list(self.publishers):
-            left_s = end - time.monotonic()
+            # A reader in a process that died never acknowledges: waiting for it would hold
+            # this node until the DDS lease ends (6 s); the live readers (the recorder) ack in
+            # milliseconds, so half a second is plenty for them.
+            limit_s = ORPHAN_FLUSH_WAIT_S if self._read_by_exited(pub) else budget_s
+            left_s = start + limit_s - time.monotonic()
             if left_s <= 0:
-                break
+                continue
             try:
                 pub.wait_for_all_acked(Duration(seconds=left_s))
             except Exception:  # a reader that vanished must not block the stop
                 pass
+
+    def _read_by_exited(self, pub) -> bool:
+        """Does a node the supervisor saw exit early (told with STOP) read ``pub``'s topic?"""
+        if not self.run.exited:
+            return False
+        try:
+            readers = self.get_subscriptions_info_by_topic(pub.topic_name)
+        except Exception:
+            return True
+        return any(info.node_name in self.run.exited for info in readers)

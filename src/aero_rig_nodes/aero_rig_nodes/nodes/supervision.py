@@ -55,6 +55,7 @@ class RunLink:
         self.timeout_s = float(settings["supervisor_timeout_s"])
         self.state: int | None = None
         self.ticks_planned = 0
+        self.exited: frozenset[str] = frozenset()  # nodes the supervisor saw exit early (with STOP)
         self.foreign = 0
         self._foreign_reported_at = -1e9
         self._on_stop, self._on_lost, self._ready = on_stop, on_lost, ready or (lambda: True)
@@ -96,6 +97,7 @@ class RunLink:
         self._last_beat = time.monotonic()
         before, self.state = self.state, msg.state
         self.ticks_planned = int(msg.ticks_planned)
+        self.exited = frozenset(msg.exited)
         if msg.state == RunControl.STATE_STOP and before != RunControl.STATE_STOP and self._on_stop:
             self._on_stop()
 

@@ -49,6 +49,7 @@ class RunSupervisor(Node):
         self.n_posts, self.stall_timeout_s, self.trip_grace_s = n_posts, stall_timeout_s, trip_grace_s
         self.node_timeout_s = node_timeout_s  # the nodes' supervisor_timeout_s (0: not supervised)
         self.state, self.beat = RunControl.STATE_ARMED, 0
+        self.exited: list[str] = []  # told with STOP: nodes of the run that exited early
         self.segments: list[dict] = []  # the test's segments (rigtest.TestSpec fields), for the record
         self.models: dict[str, dict] = {}  # node name -> its node_model description
         self.ticks_planned: int | None = None
@@ -81,7 +82,8 @@ class RunSupervisor(Node):
     # -- control ------------------------------------------------------------------------
     def _send(self) -> None:
         msg = RunControl(run_id=self.run_id, state=self.state, beat=self.beat,
-                         ticks_planned=self.ticks_planned or 0, test=self.test)
+                         ticks_planned=self.ticks_planned or 0, test=self.test,
+                         exited=list(self.exited))
         msg.header.stamp = self.get_clock().now().to_msg()
         self.pub.publish(msg)
 
@@ -117,7 +119,9 @@ class RunSupervisor(Node):
         self._last_progress = self._started_at
         self._send()
 
-    def stop(self) -> None:
+    def stop(self, exited: list[str] | tuple[str, ...] = ()) -> None:
+        """STOP, telling the nodes which of them ``exited`` early (node names)."""
+        self.exited = sorted(set(self.exited) | set(exited))
         if self.state != RunControl.STATE_STOP:
             self.state = RunControl.STATE_STOP
             self._send()
