@@ -2,13 +2,15 @@
 # The whole suite, as `./rig test` (and CI) runs it, inside the built environment:
 #   1. everything but the real-time tests, on WORKERS pytest-xdist workers (each its own ROS
 #      domain: tests/support/domains.py), test by test, but a module whose tests share a
-#      bring-up on one worker (--dist loadgroup; the groups: tests/conftest.py);
+#      bring-up on one worker (--dist loadgroup; the groups: tests/conftest.py). Three on two
+#      cores: a third worker fills the time the other two wait on processes and discovery
+#      (measured on a clean clone: the parallel part ~15 % shorter than with two);
 #   2. the real-time tests alone, one at a time (their verdicts count deadline misses, which a
 #      second worker beside them would cause);
 #   3. the 20 slowest tests of both, from their JUnit reports (kept in ros2_ws/log/tests/).
 # Exit code: the first phase that failed (both always run).
 set -uo pipefail
-workers="${1:-2}"
+workers="${1:-3}"
 out="ros2_ws/log/tests"
 mkdir -p "$out"
 t0=$SECONDS

@@ -16,6 +16,7 @@
 from __future__ import annotations
 
 import dataclasses
+from functools import lru_cache
 
 import numpy as np
 import pytest
@@ -27,7 +28,9 @@ from aero_rig_nodes.physics.vehicle import (CarParams, VehicleConfig, car_ss, fr
 
 from analysis.car.car_runs import DT_S, MODE_SIGNS, model_of, random_run, record_of, sweep_run
 
-pytestmark = pytest.mark.slow  # ROS-free; long for the quick loop
+# ROS-free; long for the quick loop. One worker for the module: its tests share the cached
+# lockstep runs (``car_runs``: 1.7 s a sweep, 4.5 s a random run), which another worker would redo.
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("car_frf")]
 
 F4, PAPER = "f4_single_seater", "paper_corners"
 MAX_DB, MAX_DEG, MIN_COHERENCE = 0.15, 1.0, 0.99
@@ -43,6 +46,7 @@ OUTPUTS = {"heave": ["heave_m", "pitch_rad", "front_ride_height_m", "rear_ride_h
            "roll": ["roll_rad", *CPL]}
 
 
+@lru_cache(maxsize=None)
 def _analysed(car: str, mode: str, aero: str):
     run = sweep_run(car, mode, aero)
     record, model = record_of(run), model_of(run)

@@ -25,13 +25,17 @@ from support.rig import run_bringup
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(400)]
 TEST = "pitch sweep_log amplitude_m=0.002 f0_hz=1 f1_hz=20 duration_s=16 start_s=1 taper_s=1"
-TICKS = 16000
+# 500 Hz, not the rig's default 1 kHz: the sweep's 1-20 Hz lie far below either Nyquist and
+# the FRF's resolution is the sweep's length (16 s), not its rate; the graph-vs-core
+# equality holds tick for tick at any rate. Half the ticks of nine processes.
+RATE_HZ = 500.0
+TICKS = 8000
 
 
 @pytest.fixture(scope="module")
 def pitch_bag(tmp_path_factory):
     bag = tmp_path_factory.mktemp("seven_post") / "pitch"
-    done = run_bringup("--rig", "seven_post", "--bag", str(bag), "--test", TEST, "--timeout", "300", timeout_s=380)
+    done = run_bringup("--rig", "seven_post", "--bag", str(bag), "--test", TEST, "--rate-hz", f"{RATE_HZ:g}", "--timeout", "300", timeout_s=380)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     return bag
 
@@ -41,7 +45,7 @@ def test_the_lockstep_bags_are_what_the_nodes_record(pitch_bag):
     post = a["/post_state"][np.lexsort((a["/post_state"]["corner"], a["/post_state"]["seq"]))]
     road = post["displacement_m"].reshape(TICKS, 4)
     _, config = config_of("f4_single_seater")
-    mine = lockstep_run(config, road, 1e-3, road_vel_mps=post["velocity_mps"].reshape(TICKS, 4)).arrays
+    mine = lockstep_run(config, road, 1.0 / RATE_HZ, road_vel_mps=post["velocity_mps"].reshape(TICKS, 4)).arrays
     for topic, key, fields in (("/chassis_state", None, ("pitch_rad", "heave_vel_mps", "front_ride_height_m")),
                                ("/corner_state", "corner", ("road_disp_m", "tire_load_n", "sprung_vel_mps")),
                                ("/aero_load", "loader", ("delivered_force_n", "circulatory_force_n", "total_force_n"))):
