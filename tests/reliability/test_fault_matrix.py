@@ -10,7 +10,8 @@ recorder) and no node outlives the run. The reliability table of docs/operating.
 A row's test is as long as its fault needs (what a row costs is the rig's start and its
 ticks, not the fault): a kill or a stop ends the run when it lands, so 5 s of test is
 plenty; a stray is rejected when it arrives, and its injector is started with the rig (it
-waits for RUN, then sends at once), so 6 s of test (3-4 s of wall here) outlast it; the
+waits for RUN, then sends within about a second), so 4 s of test (~3 s of wall here, more
+on a loaded machine, which slows the rig's ticks more than the injector's sleeps) outlast it; the
 recorder stall needs the rig to run on while the recorder is stopped until more ticks have
 passed it than the writers keep for a late reader (10,000, ``nodes.common.TICK_PUBLISH_DEPTH``;
 a shorter stall loses nothing, as designed): stopped from 0.3 s after RUN until the plant is
@@ -79,7 +80,7 @@ def _injected(run: RigRun) -> None:
 
 
 SHORT = ("test.duration_s:=5.0",)    # a kill or a stop: the run ends when it lands
-STRAY = ("test.duration_s:=6.0",)    # outlasts an injector that sends at RUN
+STRAY = ("test.duration_s:=4.0",)    # outlasts an injector that sends at RUN
 
 
 @dataclass(frozen=True)
