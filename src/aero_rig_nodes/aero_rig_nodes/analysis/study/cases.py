@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from aero_rig_nodes.physics import ParameterError, PhysicsError, RigParams
-from aero_rig_nodes.physics.effects.simulate import sample_road_velocity
+from aero_rig_nodes.physics.effects.holds import sample_road_velocity
 from aero_rig_nodes.physics.rigtest import TestSpec, TestSpecError, post_channels
 from aero_rig_nodes.physics.vehicle import CarParams, CarSimulator, VehicleConfig, static_tire_load_N
 

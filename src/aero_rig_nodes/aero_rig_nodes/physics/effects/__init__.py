@@ -17,7 +17,8 @@ __all__, __getattr__, __dir__ = lazy_exports(__name__, {
              "get_effect", "register"),
     "effect_set": ("EffectSet", "ParamDeclaration", "load_model", "parameter_declarations", "write_params_yaml"),
     "parameter_errors": ("ParameterErrorEffect",),
-    "simulate": ("INPUT_HOLDS", "MODEL_OUTPUTS", "SIM_INPUTS", "EffectSimulator", "SimResult", "TruthQuarterCar",
-                 "effect_ss", "road_slope", "road_velocity", "run_batch", "sample_road_velocity", "scheme_error",
-                 "static_outputs"),
+    "holds": ("INPUT_HOLDS", "road_slope", "road_velocity", "sample_road_velocity"),
+    "lti": ("MODEL_OUTPUTS", "SIM_INPUTS", "SimResult", "effect_ss", "static_outputs"),
+    "simulate": ("EffectSimulator", "run_batch", "scheme_error"),
+    "truth_car": ("TruthQuarterCar",),
 })

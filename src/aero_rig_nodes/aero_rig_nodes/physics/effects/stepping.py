@@ -1,4 +1,4 @@
-"""Stepping kernels for the held nonlinear effect forces (``simulate._feedback_loop``).
+"""Stepping kernels for the held nonlinear effect forces (``feedback_loop``, which the simulator calls).
 
 The force-driven part of the state steps as one fused map per (sub)step,
 
@@ -45,7 +45,7 @@ from numpy.typing import NDArray
 
 from .base import Effect, Forces, Signals
 
-__all__ = ["held_forces"]
+__all__ = ["held_forces", "feedback_loop"]
 
 _N_MECH = 4
 _ZERO = Forces._field_defaults["suspension_N"]  # the default "no force" of every Forces field
@@ -249,3 +249,28 @@ def _step_batch(effects: EffectParams, step: NDArray[np.float64], first: NDArray
 def _product(m: NDArray[np.float64]) -> Map:
     """(x, out) -> out = m @ x for stacked m (K, n, n + nf) and x (K, n + nf, 1)."""
     return partial(np.matmul, m)  # out passed by position: a little faster than a lambda
+
+
+def feedback_loop(sims: Sequence["EffectSimulator"], base: NDArray[np.float64], road: NDArray[np.float64],
+                   rvel: NDArray[np.float64], matrices: tuple[NDArray[np.float64], ...] | None = None,
+                   period: int = 1) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    """The nonlinear forces step by step: x_f(k+1) = Ad x_f(k) + Bf f(k), x = x_lin + x_f.
+
+    Only the force-driven part x_f is stepped here (the road response ``base`` came
+    from the modal simulator), by ``stepping.held_forces``; all variants advance together.
+    ``matrices = (Ad, Ad_first, Bf)`` (each stacked over the variants) make the step
+    periodic: ``Ad_first`` on every ``period``-th step (the sampled aero loop's tick
+    boundary); then the state at those steps is returned too, (K, N / period, n).
+    Returns the forces (K, N, nf) in the order of ``sims[0]._used``.
+    """
+    used = sims[0]._used
+    if matrices is None:
+        ad = np.stack([s._ad for s in sims])                               # (K, n, n)
+        bf = np.stack([s._bd[:, [2 + j for j in used]] for s in sims])     # (K, n, nf)
+        ad_first = ad
+    else:
+        ad, ad_first, bf = matrices
+    step = np.concatenate([ad, bf], axis=2)                                # (K, n, n + nf): [Ad | Bf]
+    first = step if ad_first is ad else np.concatenate([ad_first, bf], axis=2)
+    return held_forces([s._nonlinear for s in sims], step, first, base, road, rvel, used, period,
+                       snapshots=matrices is not None)
