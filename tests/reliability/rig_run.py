@@ -106,7 +106,10 @@ class RigRun:
     def text(self) -> str:
         return "".join(self.out) + "".join(self.err)
 
-    def left_running(self, grace_s: float = 5.0) -> list[str]:
+    def left_running(self, grace_s: float = 15.0) -> list[str]:
+        """The nodes still alive ``grace_s`` after the run ended. Orphaned nodes (the supervisor
+        killed) stop themselves after its heartbeat has been gone for their timeout (3 s), then
+        flush and exit: on a machine loaded by two other test workers that took over 5 s once."""
         end = time.monotonic() + grace_s
         while time.monotonic() < end and any(alive(p) for p in self.nodes):
             time.sleep(0.05)

@@ -17,7 +17,7 @@ The rig supervisor (``nodes.supervisor.RunSupervisor``) in this process owns the
    bag folder, timeout: one line and exit 2), refuses to start if another rig is
    up on this ROS domain, and clears shared memory a crashed run left behind;
 2. starts bag_logger (with --bag), the loaders (unless --no-aero), the plant and the
-   posts with `ros2 run`, each its own process with the run's id, and holds them
+   posts (what `ros2 run` starts), each its own process with the run's id, and holds them
    ARMED until every node is up and heard;
 3. says RUN, and watches: the run ends when the test ran to its end, or on a trip,
    a fault, a node that exits early, a plant gone silent, the timeout, or a signal

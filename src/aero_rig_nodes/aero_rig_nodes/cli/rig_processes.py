@@ -1,6 +1,6 @@
-"""The rig's node processes as bringup runs them: each node its own ``ros2 run`` process
-with the run's parameters, its stderr relayed, early exits noticed, all stopped together
-(SIGINT, then SIGKILL after a timeout), by PID."""
+"""The rig's node processes as bringup runs them: each node its own process (the executable
+``ros2 run`` would start) with the run's parameters, its stderr relayed, early exits
+noticed, all stopped together (SIGINT, then SIGKILL after a timeout), by PID."""
 from __future__ import annotations
 
 import os
@@ -11,7 +11,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 
-__all__ = ["PACKAGE", "STOP_TIMEOUT_S", "NodeProcess", "start_nodes", "early_exits", "exit_text", "stop_node",
+__all__ = ["PACKAGE", "STOP_TIMEOUT_S", "NodeProcess", "executable_path", "start_nodes", "early_exits", "exit_text", "stop_node",
            "stop_nodes"]
 
 PACKAGE = "aero_rig_nodes"
@@ -30,7 +30,10 @@ class NodeProcess:
     def start(self, params_file: str, env: dict[str, str], show_info: bool = True) -> None:
         """Start the process; its stderr is passed through (its INFO/DEBUG log only with
         ``show_info``) and its error lines remembered."""
-        self.proc = subprocess.Popen(self.argv(params_file), start_new_session=True, env=env,
+        # What `ros2 run` would exec (the command said is that line), without the CLI's own
+        # Python start in between: a tenth of a node's start-up CPU, nine times a 7-post run.
+        command = [executable_path(self.executable), *self.argv(params_file)[4:]]
+        self.proc = subprocess.Popen(command, start_new_session=True, env=env,
                                      stderr=subprocess.PIPE, text=True, errors="replace")
         threading.Thread(target=self._relay, args=(show_info,), daemon=True).start()
 
@@ -55,6 +58,13 @@ class NodeProcess:
         for p in self.params:
             args += ["-p", p]
         return args
+
+
+def executable_path(executable: str) -> str:
+    """The file ``ros2 run aero_rig_nodes <executable>`` runs: <prefix>/lib/aero_rig_nodes/<executable>."""
+    from ament_index_python.packages import get_package_prefix
+
+    return os.path.join(get_package_prefix(PACKAGE), "lib", PACKAGE, executable)
 
 
 def start_nodes(nodes: list[NodeProcess], params_file: str, say=lambda _text: None, show_info: bool = True) -> None:
