@@ -4,7 +4,8 @@
 #      domain: tests/support/domains.py), test by test, but a module whose tests share a
 #      bring-up on one worker (--dist loadgroup; the groups: tests/conftest.py). Three on two
 #      cores: a third worker fills the time the other two wait on processes and discovery
-#      (measured on a clean clone: the parallel part ~15 % shorter than with two);
+#      (the parallel part 581 -> 493 s on a clean clone, together with shorter stops after
+#      a lost node; the CPU is then ~93 % used, so a fourth would not help);
 #   2. the real-time tests alone, one at a time (their verdicts count deadline misses, which a
 #      second worker beside them would cause);
 #   3. the 20 slowest tests of both, from their JUnit reports (kept in ros2_ws/log/tests/).
