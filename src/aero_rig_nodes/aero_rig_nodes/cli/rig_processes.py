@@ -16,6 +16,7 @@ __all__ = ["PACKAGE", "STOP_TIMEOUT_S", "NodeProcess", "executable_path", "start
 
 PACKAGE = "aero_rig_nodes"
 STOP_TIMEOUT_S = 15.0        # per node, after SIGINT, before SIGKILL
+STACKS_SIGNAL = signal.SIGUSR1  # a node's stacks on its stderr (nodes.lifecycle registers it)
 
 
 @dataclass
@@ -115,6 +116,13 @@ def stop_nodes(nodes: list[NodeProcess], timeout_s: float = STOP_TIMEOUT_S, spin
             spin(0.05)
         else:
             time.sleep(0.05)
+    hung = [node for node in running if node.proc.poll() is None]
+    for node in hung:  # where it hangs, on its stderr (relayed), before it is killed
+        print(f"[bringup] {node.node_name} did not stop within {timeout_s:g} s of SIGINT: its stacks, then SIGKILL",
+              file=sys.stderr)
+        os.kill(node.proc.pid, STACKS_SIGNAL)
+    if hung:
+        time.sleep(0.5)
     for node in running:
         if node.proc.poll() is None:
             os.kill(node.proc.pid, signal.SIGKILL)

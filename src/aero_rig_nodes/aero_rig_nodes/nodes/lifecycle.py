@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import ctypes
+import faulthandler
 import json
 import os
 import signal
@@ -35,6 +36,9 @@ __all__ = ["run_node", "make_executor", "spin_until_stopped", "check_node_parame
 SUPERVISOR_PID_ENV = "AERO_RIG_SUPERVISOR_PID"
 _PR_SET_PDEATHSIG = 1
 _STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+# SIGUSR1: every thread's Python stack on stderr. The supervisor sends it to a node that did
+# not stop within its timeout, before it kills it, so the run's output says where it hung.
+STACKS_SIGNAL = signal.SIGUSR1
 
 
 def make_executor(context=None):
@@ -157,6 +161,7 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
 
     if not _init_rclpy(argv):
         return 2
+    faulthandler.register(STACKS_SIGNAL, all_threads=True)
     for sig in _STOP_SIGNALS:
         signal.signal(sig, on_signal)
     try:
