@@ -11,12 +11,11 @@ import threading
 import time
 from dataclasses import dataclass, field
 
-__all__ = ["PACKAGE", "STOP_TIMEOUT_S", "NodeProcess", "executable_path", "start_nodes", "early_exits", "exit_text", "stop_node",
-           "stop_nodes"]
+__all__ = ["PACKAGE", "STOP_TIMEOUT_S", "NodeProcess", "executable_path", "start_nodes", "early_exits", "exit_text",
+           "stop_node", "stop_nodes"]
 
 PACKAGE = "aero_rig_nodes"
 STOP_TIMEOUT_S = 15.0        # per node, after SIGINT, before SIGKILL
-STACKS_SIGNAL = signal.SIGUSR1  # a node's stacks on its stderr (nodes.lifecycle registers it)
 
 
 @dataclass
@@ -106,6 +105,8 @@ def stop_nodes(nodes: list[NodeProcess], timeout_s: float = STOP_TIMEOUT_S, spin
     """``stop_node`` for all at once: SIGINT to each, then one wait (each node's shutdown, its
     last messages acknowledged and its DDS participant gone, takes ~0.5 s: nine in a row were
     4-5 s of every run). Exit codes by node name (None: never started)."""
+    from aero_rig_nodes.nodes.lifecycle import STACKS_SIGNAL  # the nodes register its stack dump
+
     running = [n for n in nodes if n.proc is not None and n.proc.poll() is None]
     for node in running:
         node.stopped_by_us = True

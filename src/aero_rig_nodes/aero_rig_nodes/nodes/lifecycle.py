@@ -31,7 +31,8 @@ from rclpy.signals import SignalHandlerOptions
 
 from aero_rig_nodes.nodes.common import NodeConfigError
 
-__all__ = ["run_node", "make_executor", "spin_until_stopped", "check_node_parameters", "SUPERVISOR_PID_ENV"]
+__all__ = ["run_node", "make_executor", "spin_until_stopped", "check_node_parameters", "SUPERVISOR_PID_ENV",
+           "STACKS_SIGNAL"]
 
 SUPERVISOR_PID_ENV = "AERO_RIG_SUPERVISOR_PID"
 _PR_SET_PDEATHSIG = 1
