@@ -257,9 +257,13 @@ class BagLogger(RigNode):
         self.stop_recording(self.stop_reason or "stopped")
         super().shutdown(executor)
 
-    def drain(self, executor, quiet_s: float = 0.3, max_s: float = 5.0) -> None:
+    def drain(self, executor, quiet_s: float = 0.3, max_s: float = 10.0) -> None:
         """Spin until no message came for ``quiet_s`` (at most ``max_s``): a recorder that lags
-        behind records the backlog the publishers already sent before it closes."""
+        behind records the backlog the publishers already sent before it closes.
+
+        The supervisor's summary comes last, behind that backlog: after a stall of 10,000
+        ticks (the writers' depth) a loaded machine once needed more than 5 s to reach it, and
+        the bag then held no verdict. 10 s stays inside bringup's 15 s stop timeout."""
         start = time.monotonic()
         while self.recording and time.monotonic() - start < max_s:
             executor.spin_once(timeout_sec=0.05)
