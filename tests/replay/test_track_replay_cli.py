@@ -22,6 +22,16 @@ pytestmark = [pytest.mark.ros, pytest.mark.timeout(300)]
 CMD = ["ros2", "run", "aero_rig_nodes", "track_replay"]
 
 
+def _wait_for(path, proc, timeout_s: float = 60.0) -> None:
+    """Until ``path`` exists: the replay writes a run's drive file just before the rig takes it
+    (after it saved the run before), so a signal then lands inside that run however fast the
+    machine (a fixed half-second sleep let a fast one finish run 2 first)."""
+    end = time.monotonic() + timeout_s
+    while not path.exists():
+        assert proc.poll() is None and time.monotonic() < end, f"{path} never appeared"
+        time.sleep(0.002)
+
+
 def test_an_interrupted_replay_resumes_from_its_last_completed_run(tmp_path):
     track, out = tmp_path / "track.csv", tmp_path / "out"
     params = CarParams.named("f4_single_seater")
@@ -35,7 +45,7 @@ def test_an_interrupted_replay_resumes_from_its_last_completed_run(tmp_path):
         for line in first.stderr:
             seen.append(line)
             if "run 1/3" in line:
-                time.sleep(0.5)                              # run 2 is under way
+                _wait_for(out / "iteration_02" / "drive.csv", first)   # run 2 is under way
                 first.send_signal(signal.SIGINT)
                 break
         _, err_rest = first.communicate(timeout=120)
