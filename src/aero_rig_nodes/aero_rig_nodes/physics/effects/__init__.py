@@ -1,4 +1,4 @@
-"""Effects the nominal quarter car lacks, and the simulator that runs them.
+"""Effects the nominal car lacks (written for one corner, placed at any corner of the car), and the simulators that run them.
 
 ``REGISTRY`` maps each effect's name to its instance. To add an effect: write a small
 ``Effect`` subclass (name, parameters with SI units, bounds and a neutral default, the
@@ -19,6 +19,7 @@ __all__, __getattr__, __dir__ = lazy_exports(__name__, {
     "parameter_errors": ("ParameterErrorEffect",),
     "holds": ("INPUT_HOLDS", "road_slope", "road_velocity", "sample_road_velocity"),
     "lti": ("MODEL_OUTPUTS", "SIM_INPUTS", "SimResult", "effect_ss", "static_outputs"),
-    "simulate": ("EffectSimulator", "run_batch", "scheme_error"),
+    "simulate": ("EffectSimulator", "run_batch", "scheme_error", "substeps_for_mass"),
     "truth_car": ("TruthQuarterCar",),
+    "on_car": ("CarEffect", "CarEffectSimulator", "CarSimResult", "car_with_effects"),
 })

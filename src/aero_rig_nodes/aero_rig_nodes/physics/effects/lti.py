@@ -1,6 +1,7 @@
 """The linear part of the quarter car with effects: one continuous LTI system.
 
-The nominal car (``quarter_car.mechanical_ss``, the wing's added mass in the sprung mass),
+The nominal car (the car's 1-corner configuration, ``VehicleConfig.quarter_car``, its plant with
+the effects' corner forces, ``corner_terms``; the wing's added mass in the sprung mass),
 the Theodorsen circulatory force (``aero.circulatory_ss``, closed inside, or taken from
 outside as in the node graph) and every *linear* effect (parameter errors, tyre damping,
 ground effect, aero lag) form one LTI system (``effect_ss``), which the simulator
@@ -19,8 +20,11 @@ from numpy.typing import NDArray
 from ..aero import TimeDomainModel, added_mass_kg, circulatory_ss, steady_downforce_N
 from ..errors import ParameterError
 from ..params import RigParams
-from ..quarter_car import OUTPUTS, SPRUNG_VEL, mechanical_ss
+from ..quarter_car import OUTPUTS, SPRUNG_VEL
+from ..vehicle.config import VehicleConfig
+from ..vehicle.statespace import plant_lti
 from .base import FORCE_FIELDS, LinearTerms
+from .corner_terms import fold_gains, force_columns, signal_rows
 from .effect_set import EffectSet
 
 __all__ = ["AeroMode", "MODEL_OUTPUTS", "SIM_INPUTS", "SimResult", "effect_ss", "static_outputs"]
@@ -69,7 +73,7 @@ def effect_ss(rig: RigParams, terms: LinearTerms | None = None, aero: AeroMode =
     terms = terms or LinearTerms()
     qc = terms.apply(rig.quarter_car)
     wing = rig.wing if aero != "none" else None
-    mech = _MechWithEffects(qc, mechanical_ss(qc, wing), np.asarray(terms.gains, float))
+    mech = _MechWithEffects(qc, wing, np.asarray(terms.gains, float))
     # Aero block: input v1 (internal) or the external downforce, output the applied force.
     aa, ba, ca, da = _aero_block(rig, aero, model, terms.aero_lag_s)
     na = aa.shape[0]
@@ -110,34 +114,31 @@ def effect_ss(rig: RigParams, terms: LinearTerms | None = None, aero: AeroMode =
 
 
 class _MechWithEffects:
-    """The mechanical quarter car with the linear effects' gains closed on it.
+    """The mechanical quarter car (the car's 1-corner configuration, its plant with corner
+    forces) with the linear effects' gains closed on it (``corner_terms``, as on the whole car).
 
-    The effects' forces (``FORCE_FIELDS``) are linear in the physical signals
-    (``SIGNAL_INPUTS`` = P_x x + P_u [road, road_vel]): ``gains`` G maps the signals to the
-    forces, which enter through the force columns ``bf`` / ``df``."""
+    Inputs [road, road_vel] (``b_road``/``d_road``), the five effect forces (``bf``/``df``)
+    and the downforce on the body (``b_down``/``d_down``, the one loader); outputs ``OUTPUTS``;
+    ``aero_row_x``/``aero_row_u``: the linear effects' ``aero_N`` in the state and [road, road_vel]."""
 
-    def __init__(self, qc, mech: control.StateSpace, g: NDArray[np.float64]) -> None:
-        a, b, c, d = (np.asarray(m, float) for m in (mech.A, mech.B, mech.C, mech.D))
-        # An upward force on the unsprung mass acts like the road input over kt, except in the outputs
-        # where the road enters kinematically (tyre compression, tyre load): there it has no feedthrough.
-        b_down, b_up_u = b[:, 1], b[:, 0] / qc.tire_stiffness_Npm
-        d_down, d_up_u = d[:, 1], d[:, 0] / qc.tire_stiffness_Npm
-        d_up_u[[OUTPUTS.index("tire_compression_m"), OUTPUTS.index("tire_load_change_N")]] = 0.0
-        # Force columns in FORCE_FIELDS order: suspension, tire, sprung (down), unsprung (down), aero (down).
-        bf = np.column_stack([-b_down - b_up_u, b_up_u, b_down, -b_up_u, b_down])
-        df = np.column_stack([-d_down - d_up_u, d_up_u, d_down, -d_up_u, d_down])
-        df[OUTPUTS.index("tire_load_change_N"), 1] += 1.0  # the tyre force is part of the tyre load
-        # Physical signals SIGNAL_INPUTS = P_x x + P_u [road, road_vel].
-        p_x = np.vstack([np.eye(N_MECH), np.zeros((2, N_MECH))])
-        p_u = np.vstack([np.zeros((N_MECH, 2)), np.eye(2)])
-        a = a + bf @ g @ p_x
-        c = c + df @ g @ p_x
-        b_road = np.column_stack([b[:, 0], np.zeros(N_MECH)]) + bf @ g @ p_u
-        d_road = np.column_stack([d[:, 0], np.zeros(len(OUTPUTS))]) + df @ g @ p_u
-        aero_row_x = g[FORCE_FIELDS.index("aero_N")] @ p_x
-        aero_row_u = g[FORCE_FIELDS.index("aero_N")] @ p_u
-        self.a, self.c, self.b_road, self.d_road, self.bf, self.df = a, c, b_road, d_road, bf, df
-        self.b_down, self.d_down, self.aero_row_x, self.aero_row_u = b_down, d_down, aero_row_x, aero_row_u
+    def __init__(self, qc, wing, g: NDArray[np.float64]) -> None:
+        config = VehicleConfig.quarter_car(qc, wing)
+        corner, loader = config.corner_names[0], config.loader_names[0]
+        plant = plant_lti(config, added_mass=wing is not None, corner_forces=True)
+        inputs, outputs = list(plant.input_labels), list(plant.output_labels)
+        rows = [outputs.index(f"{o}[{corner}]") for o in OUTPUTS]
+        drive = [inputs.index(f"road_m[{corner}]"), inputs.index(f"road_vel_mps[{corner}]")]
+        down = inputs.index(f"loader_force_change_N[{loader}]")
+        a, b, c, d = (np.asarray(m, float) for m in (plant.A, plant.B, plant.C, plant.D))
+        bf, df = force_columns(plant, corner)
+        p_x, p_u = signal_rows(plant, corner, len(inputs))
+        mats = [a.copy(), b[:, drive].copy(), c[rows].copy(), d[np.ix_(rows, drive)].copy()]
+        fold_gains(mats, (bf, df[rows]), (p_x, p_u[:, drive]), g)
+        self.a, self.b_road, self.c, self.d_road = mats
+        self.bf, self.df = bf, df[rows]
+        self.b_down, self.d_down = b[:, down], d[rows, down]
+        aero = g[FORCE_FIELDS.index("aero_N")]
+        self.aero_row_x, self.aero_row_u = aero @ p_x, aero @ p_u[:, drive]
 
 
 def _aero_block(rig: RigParams, aero: AeroMode, model: TimeDomainModel, lag_s: float

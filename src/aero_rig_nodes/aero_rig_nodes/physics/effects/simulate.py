@@ -28,7 +28,7 @@ simulation). A 40 s, 1 kHz record with a nonlinear effect takes ~0.3 s, without 
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -38,7 +38,7 @@ from ..discretise import Method, sample_circulatory
 from ..errors import ParameterError, PhysicsError
 from ..modal import ModalSimulator, discretise_exact
 from ..params import RigParams
-from .base import FORCE_FIELDS, SIGNAL_INPUTS, Signals
+from .base import FORCE_FIELDS, SIGNAL_INPUTS, Effect, Signals
 from .effect_set import EffectSet
 from .holds import INPUT_HOLDS, InputHold, cubic_derivatives, cubic_generator, cubic_segments, road_slope, \
     sample_road_velocity
@@ -46,7 +46,7 @@ from .lti import MODEL_OUTPUTS, N_MECH, AeroMode, SimResult, effect_ss
 from .sampled_loop import SampledLoop, run_sampled
 from .stepping import feedback_loop
 
-__all__ = ["EffectSimulator", "run_batch", "scheme_error"]
+__all__ = ["EffectSimulator", "run_batch", "scheme_error", "substeps_for_mass"]
 
 
 # Sub-step limits for a held nonlinear force: omega h (stiffness) and c h / mu (damping).
@@ -54,9 +54,14 @@ STIFFNESS_STEP, DAMPING_STEP = 0.3, 0.15
 
 
 def _substeps_for(rig: RigParams, effects: EffectSet, dt_s: float) -> int:
-    mu = rig.quarter_car.unsprung_mass_kg
+    return substeps_for_mass(rig.quarter_car.unsprung_mass_kg, effects.nonlinear(), dt_s)
+
+
+def substeps_for_mass(mu: float, nonlinear: Sequence[tuple[Effect, Mapping[str, float]]], dt_s: float) -> int:
+    """Sub-steps per step for nonlinear effects held on a wheel of mass ``mu`` [kg] (the
+    limits above, from each effect's ``max_slope``); at most 64."""
     need = 1
-    for effect, p in effects.nonlinear():
+    for effect, p in nonlinear:
         k, c = effect.max_slope(p)
         need = max(need, math.ceil(dt_s * math.sqrt(max(k, 0.0) / mu) / STIFFNESS_STEP), math.ceil(dt_s * c / mu / DAMPING_STEP))
     return int(min(need, 64))

@@ -1,0 +1,221 @@
+"""The effect library on the one car: each effect a corner-force term of ``physics.vehicle``.
+
+An effect (``base.Effect``) is written for one corner: its signals are that corner's (the
+body point above the wheel, the wheel, the post under it) and its forces act there. On the
+car, a placed effect (``CarEffect``: the effect, the corner it sits at, its parameters)
+acts through the plant's corner-force inputs (``corner_terms``), so the car with effects is
+the same car the plant node steps. Effects on the wing's aero force are refused: the car
+here is the 7-post rig's, in still air, whose loaders' measured forces (inputs
+``loader_force_change_N``) are all the aero there is.
+
+Linear effects fold into the matrices exactly: their gains (forces linear in the corner's
+signals) close on the plant as feedback; a mass change goes into the mass matrix (an
+unsprung-mass error into that wheel's mass, a sprung-mass error as a point mass at the body
+point above the wheel: what a one-corner sprung-mass error is on a car). Nonlinear effects
+are held over each sub-step, evaluated at the state at its start (exponential Euler, the
+one-corner simulator's scheme and its sub-step rule, on that corner's wheel mass).
+
+The zero (the 7-post measured-data contract's): the car's static equilibrium under gravity
+with the posts at zero and no loader force. States are deviations from it, the loader
+inputs are the loaders' whole forces (positive down, their mean included), so an effect's
+signals (a bump stop's gap, a friction's velocity) are taken from that zero.
+
+Cost: the nonlinear forces step in a Python loop (about 10 us a sub-step with two effects
+here), the linear response modally; without a nonlinear effect a run is modal only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import ParameterError, PhysicsError
+from ..lti import Lti
+from ..modal import ModalSimulator, discretise_exact
+from ..vehicle.config import VehicleConfig
+from ..vehicle.statespace import plant_lti
+from .base import FORCE_FIELDS, Effect, LinearTerms, Signals, get_effect
+from .corner_terms import CORNER_SIGNALS, fold_gains, force_columns, signal_rows, stiffness_gains
+from .holds import sample_road_velocity
+from .simulate import substeps_for_mass
+
+__all__ = ["CarEffect", "CarEffectSimulator", "CarSimResult", "car_with_effects"]
+
+@dataclass(frozen=True)
+class CarEffect:
+    """One effect of the library at one corner of the car, with its parameters (validated)."""
+
+    effect: Effect
+    corner: str
+    params: Mapping[str, float] = field(default_factory=dict)
+
+    @classmethod
+    def make(cls, name: str, corner: str, params: Mapping[str, float] | None = None) -> "CarEffect":
+        effect = get_effect(name)
+        return cls(effect, corner, effect.validate(params or {}, f"effects.{corner}"))
+
+    @property
+    def label(self) -> str:
+        return f"{self.effect.name}[{self.corner}]"
+
+
+@dataclass(frozen=True)
+class CarSimResult:
+    """The car's outputs at t_k (``labels``: the plant's output labels) and the held forces."""
+
+    outputs: NDArray[np.float64]             # (N, len(labels))
+    labels: tuple[str, ...]
+    forces: NDArray[np.float64]              # (N, n_nonlinear): each nonlinear effect's main force, first sub-step
+    substeps: int
+
+    def __getitem__(self, label: str) -> NDArray[np.float64]:
+        return self.outputs[:, self.labels.index(label)]
+
+
+def _corner_index(config: VehicleConfig, corner: str) -> int:
+    if corner not in config.corner_names:
+        raise ParameterError(f"effect corner {corner!r}: the car {config.name!r} has corners {config.corner_names}")
+    return config.corner_names.index(corner)
+
+
+def _apply_masses(config: VehicleConfig, placed: Sequence[tuple[CarEffect, LinearTerms]]) -> VehicleConfig:
+    """The car with the linear effects' mass changes (each one corner's)."""
+    unsprung = config.unsprung_mass_kg.astype(float).copy()
+    body = config.body_mass_matrix.astype(float).copy()
+    for ce, terms in placed:
+        c = _corner_index(config, ce.corner)
+        for key, delta in terms.quarter_car.items():
+            if key == "unsprung_mass_kg":
+                unsprung[c] += delta
+            elif key == "sprung_mass_kg":
+                r = config.corner_rows[c]
+                body += delta * np.outer(r, r)
+    if np.any(unsprung <= 0) or np.any(np.linalg.eigvalsh(body) <= 0):
+        raise ParameterError(f"{config.name}: the effects' mass changes leave a mass <= 0")
+    return config.with_(unsprung_mass_kg=unsprung, body_mass_matrix=body)
+
+
+def car_with_effects(config: VehicleConfig, effects: Sequence[CarEffect]) -> tuple[Lti, list[CarEffect]]:
+    """The loader-driven car (no wing apparent mass: still air) with the linear effects folded
+    in, inputs ``road_m[c]``, ``loader_force_change_N[l]``, ``road_vel_mps[c]``, then the five
+    forces of every corner (``<field>[c]``); and the nonlinear effects left to hold."""
+    linear, nonlinear = [], []
+    for ce in effects:
+        _corner_index(config, ce.corner)
+        if "aero_N" in ce.effect.acts_on:
+            raise ParameterError(f"effect {ce.label} acts on the wing's aero force: on the 7-post rig the loaders' "
+                                 "measured forces are all the aero there is")
+        terms = ce.effect.linear_terms(ce.params)
+        if terms is None:
+            nonlinear.append(ce)
+        elif terms.aero_lag_s or terms.steady_downforce_N:
+            raise ParameterError(f"effect {ce.label} changes the aero force: not a term of the loader-driven car")
+        else:
+            linear.append((ce, terms))
+    config = _apply_masses(config, linear)
+    lti = plant_lti(config, added_mass=False, corner_forces=True)
+    n_drive = 2 * config.n_corners + len(config.loader_names)
+    a, b, c, d = (np.array(m, float) for m in (lti.A, lti.B, lti.C, lti.D))
+    columns = {name: force_columns(lti, name) for name in config.corner_names}
+    mats = [a, b[:, :n_drive], c, d[:, :n_drive]]
+    for ce, terms in linear:
+        fold_gains(mats, columns[ce.corner], signal_rows(lti, ce.corner, n_drive), stiffness_gains(terms))
+    a, b_u, c, d_u = mats
+    labels = [f"{f}[{n}]" for n in config.corner_names for f in FORCE_FIELDS]
+    out = Lti(a, np.hstack([b_u] + [columns[n][0] for n in config.corner_names]), c,
+              np.hstack([d_u] + [columns[n][1] for n in config.corner_names]),
+              list(lti.input_labels)[:n_drive] + labels, list(lti.output_labels), list(lti.state_labels))
+    return out, nonlinear
+
+
+class CarEffectSimulator:
+    """The loader-driven car with effects at its corners, at ``dt_s``: ``run(road, loaders)``, from the zero."""
+
+    def __init__(self, config: VehicleConfig, effects: Sequence[CarEffect], dt_s: float, *,
+                 substeps: int | None = None) -> None:
+        if not (np.isfinite(dt_s) and dt_s > 0):
+            raise ParameterError(f"dt_s = {dt_s!r}: must be > 0")
+        self.config, self.dt_s = config, float(dt_s)
+        self.sysc, self.nonlinear = car_with_effects(config, effects)
+        self.labels = tuple(self.sysc.output_labels)
+        self.substeps = int(substeps) if substeps else max(
+            [substeps_for_mass(float(config.unsprung_mass_kg[_corner_index(config, ce.corner)]),
+                               [(ce.effect, ce.params)], self.dt_s) for ce in self.nonlinear] or [1])
+        if self.substeps < 1:
+            raise ParameterError(f"substeps = {substeps!r}: must be >= 1")
+        self._n_drive = 2 * config.n_corners + len(config.loader_names)
+        h = self.dt_s / (self.substeps if self.nonlinear else 1)
+        self._ad, self._bd, _ = discretise_exact(self.sysc.A, self.sysc.B, h, "zoh")
+
+    def _inputs(self, road_m: ArrayLike, loader_force_N: ArrayLike | None) -> NDArray[np.float64]:
+        cfg = self.config
+        road = np.atleast_2d(np.asarray(road_m, float))
+        if road.ndim != 2 or road.shape[1] != cfg.n_corners:
+            raise PhysicsError(f"road_m is {road.shape}: need (N, {cfg.n_corners}), one column per corner")
+        n = road.shape[0]
+        loads = np.zeros((n, len(cfg.loader_names))) if loader_force_N is None else \
+            np.asarray(loader_force_N, float).reshape(n, len(cfg.loader_names))
+        if not (np.all(np.isfinite(road)) and np.all(np.isfinite(loads))):
+            raise PhysicsError("road or loader forces hold a NaN or inf: nothing simulated")
+        rvel = np.column_stack([sample_road_velocity(road[:, i], self.dt_s) for i in range(cfg.n_corners)])
+        return np.hstack([road, loads, rvel])
+
+    def run(self, road_m: ArrayLike, loader_force_N: ArrayLike | None = None, *,
+            start: str = "rest") -> CarSimResult:
+        """Outputs at t_k for the posts ``road_m`` (N, n_corners) and the loaders' whole forces
+        ``loader_force_N`` (N, n_loaders; positive down; none: no loader force).
+
+        ``start``: ``"rest"`` at the zero; ``"static"`` at the linear car's equilibrium under the
+        first sample's inputs (a record that begins with the loaders already pushing: the car
+        has sagged under them before it); the nonlinear effects' forces there are not in it."""
+        u = self._inputs(road_m, loader_force_N)
+        nd = self._n_drive
+        c, d = np.asarray(self.sysc.C), np.asarray(self.sysc.D)
+        if start not in ("rest", "static"):
+            raise ParameterError(f"start = {start!r}: must be 'rest' or 'static'")
+        if start == "static":   # at rest before the record: no post velocity at its first sample
+            u[0, nd - self.config.n_corners:] = 0.0
+        x0 = (np.linalg.solve(np.asarray(self.sysc.A), -np.asarray(self.sysc.B)[:, :nd] @ u[0])
+              if start == "static" else np.zeros(self._ad.shape[0]))
+        if not self.nonlinear:
+            y = ModalSimulator(self._ad, self._bd[:, :nd], c, d[:, :nd]).run(u, x0)
+            return CarSimResult(np.ascontiguousarray(y), self.labels, np.zeros((len(u), 0)), 1)
+        forces = self._held_forces(u, x0)                   # (N * ns, 5 * n_corners)
+        ns = self.substeps
+        u_all = np.hstack([np.repeat(u, ns, axis=0), forces])
+        y = ModalSimulator(self._ad, self._bd, c, d).run(u_all, x0)[::ns]
+        main = [self._main_column(ce) for ce in self.nonlinear]
+        return CarSimResult(np.ascontiguousarray(y), self.labels, forces[::ns][:, main], ns)
+
+    def _main_column(self, ce: CarEffect) -> int:
+        return self.config.corner_names.index(ce.corner) * len(FORCE_FIELDS) + FORCE_FIELDS.index(ce.effect.acts_on[0])
+
+    def _held_forces(self, u: NDArray[np.float64], x0: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The nonlinear forces of every sub-step: x(k+1) = Ad x(k) + Bu u(k) + Bf f(x(k), u(k))."""
+        ns, nd, cfg = self.substeps, self._n_drive, self.config
+        labels, inputs = list(self.labels), list(self.sysc.input_labels)
+        c = np.asarray(self.sysc.C)
+        drive = np.repeat(u, ns, axis=0) @ self._bd[:, :nd].T
+        bf = self._bd[:, nd:]
+        plan = []
+        for ce in self.nonlinear:
+            rows = c[[labels.index(f"{s}[{ce.corner}]") for s in CORNER_SIGNALS]]
+            road_i = inputs.index(f"road_m[{ce.corner}]"), inputs.index(f"road_vel_mps[{ce.corner}]")
+            base = cfg.corner_names.index(ce.corner) * len(FORCE_FIELDS)
+            plan.append((ce.effect, dict(ce.params), rows, road_i, base))
+        u_sub = np.repeat(u, ns, axis=0)
+        forces = np.zeros((len(drive), len(FORCE_FIELDS) * cfg.n_corners))
+        x = x0.copy()
+        for k in range(len(drive)):
+            f = forces[k]
+            for effect, p, rows, (ri, vi), base in plan:
+                sd, ud, sv, uv = (rows @ x).tolist()
+                out = effect.force(Signals(sd, ud, sv, uv, u_sub[k, ri], u_sub[k, vi]), p)
+                f[base:base + len(FORCE_FIELDS)] += np.asarray(out, float)
+            x = self._ad @ x + drive[k] + bf @ f
+        if not np.all(np.isfinite(forces)):
+            raise PhysicsError("the effects' forces diverged (a NaN or inf): the car with these effects is unstable")
+        return forces

@@ -1,0 +1,120 @@
+"""The F4 on the 7-post rig written out for the tests: Newton's law per body and wheel.
+
+Its own equations from the car's parameter file (``CarParams``, values only: none of the
+project's matrices, simulators or effect classes): body heave z, pitch theta (a point x
+ahead of the CG rises by -x theta: nose down positive), roll phi (a point y to the left
+rises by y phi), four wheels; forces at the corners (spring and linearised damper through
+the motion ratio, anti-roll bars by their roll stiffness over the track squared, tyre spring
+and damper, an optional bump stop at one corner), the loaders pushing down at their points.
+States are deviations from the zero (the static equilibrium under gravity, posts at zero, no
+loader force). Integrated by classical Runge-Kutta with the posts and loaders held over each
+sample (the rig's hold), the posts' velocity their backward difference (the rig's tyre-damping
+convention).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from aero_rig_nodes.physics.vehicle import CarParams
+
+CORNERS = ("fl", "fr", "rl", "rr")
+
+
+class F4Equations:
+    def __init__(self, p: CarParams, dt_s: float, bump: tuple[int, float, float] = (0, 1.0, 0.0)) -> None:
+        ch, fa, ra = p.chassis, p.front_axle, p.rear_axle
+        a, b = ch.cg_to_front_axle_m, ch.cg_to_rear_axle_m
+        axles = [fa, fa, ra, ra]
+        self.dt = dt_s
+        self.x = np.array([a, a, -b, -b])
+        self.y = np.array([fa.track_m / 2, -fa.track_m / 2, ra.track_m / 2, -ra.track_m / 2])
+        self.axle_x = np.array([a, -b])
+        self.k = np.array([ax.motion_ratio ** 2 * ax.spring_rate_Npm for ax in axles])
+        self.c = np.array([ax.motion_ratio ** 2 * 0.5 * (ax.damper.bump_low_speed_Nspm + ax.damper.rebound_low_speed_Nspm)
+                           for ax in axles])
+        self.bar = [(0, 1, fa.anti_roll_bar_Nmprad / fa.track_m ** 2), (2, 3, ra.anti_roll_bar_Nmprad / ra.track_m ** 2)]
+        self.kt = np.array([ax.tire_stiffness_Npm for ax in axles])
+        self.ct = np.array([ax.tire_damping_Nspm for ax in axles])
+        self.mu = np.array([ax.unsprung_mass_kg for ax in axles])
+        self.m, self.iyy, self.ixx = ch.sprung_mass_kg, ch.pitch_inertia_kgm2, ch.roll_inertia_kgm2
+        ld = p.loaders
+        self.loader_x = np.array([ld.front_x_m, ld.front_x_m, ld.rear_x_m])
+        self.loader_y = np.array([ld.front_y_m, -ld.front_y_m, 0.0])
+        self.bump = bump                     # (corner, gap m, rate N/m)
+
+    def heights(self, body, x, y):
+        return body[0] - x * body[1] + y * body[2]
+
+    def suspension_force(self, q, v):
+        """Up on the body, down on the wheel, per corner [N]; and the compressions."""
+        s = q[3:] - self.heights(q, self.x, self.y)
+        sv = v[3:] - self.heights(v, self.x, self.y)
+        f = self.k * s + self.c * sv
+        for left, right, kb in self.bar:
+            f[left] += kb * (s[left] - s[right])
+            f[right] -= kb * (s[left] - s[right])
+        i, gap, rate = self.bump
+        f[i] += rate * max(s[i] - gap, 0.0)
+        return f, s
+
+    def tyre_force(self, state, road, road_vel):
+        return self.kt * (road - state[3:7]) + self.ct * (road_vel - state[10:])
+
+    def rates(self, state, road, road_vel, loads):
+        q, v = state[:7], state[7:]
+        f, _ = self.suspension_force(q, v)
+        tyre = self.tyre_force(state, road, road_vel)
+        acc = np.empty(7)
+        acc[0] = (f.sum() - loads.sum()) / self.m
+        acc[1] = ((-self.x * f).sum() + (self.loader_x * loads).sum()) / self.iyy
+        acc[2] = ((self.y * f).sum() - (self.loader_y * loads).sum()) / self.ixx
+        acc[3:] = (-f + tyre) / self.mu
+        return np.concatenate([v, acc])
+
+    def static_state(self, road, loads):
+        """At rest under constant inputs: the forces balance (solved by Newton on the rates,
+        exact in one step while the bump stop stays off)."""
+        x = np.zeros(14)
+        for _ in range(3):
+            r0 = self.rates(x, road, np.zeros(4), loads)[7:]
+            jac = np.column_stack([(self.rates(x + 1e-6 * e, road, np.zeros(4), loads)[7:] - r0) / 1e-6
+                                   for e in np.eye(14)[:7]])
+            x[:7] -= np.linalg.solve(jac, r0)
+        return x
+
+    def road_velocity(self, road):
+        return np.diff(road, axis=0, prepend=road[:1]) / self.dt
+
+    def run(self, road, loads, per_sample: int = 5, x0=None):
+        """States at t_k (RK4, inputs held over each sample), from rest at the zero or ``x0``."""
+        h = self.dt / per_sample
+        road_vel = self.road_velocity(road) if x0 is not None else np.diff(road, axis=0, prepend=0.0) / self.dt
+        x = np.zeros(14) if x0 is None else np.array(x0, float)
+        out = np.empty((len(road), 14))
+        for k in range(len(road)):
+            out[k] = x
+            args = (road[k], road_vel[k], loads[k])
+            for _ in range(per_sample):
+                k1 = self.rates(x, *args)
+                k2 = self.rates(x + 0.5 * h * k1, *args)
+                k3 = self.rates(x + 0.5 * h * k2, *args)
+                k4 = self.rates(x + h * k3, *args)
+                x = x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return out
+
+    def channels(self, states, road, loads):
+        """The 7-post contract's output channels of the run (noise-free)."""
+        road_vel = self.road_velocity(road)
+        out = {}
+        acc = np.array([self.rates(x, r, rv, ld)[7:] for x, r, rv, ld in zip(states, road, road_vel, loads)])
+        for i, c in enumerate(CORNERS):
+            body = self.heights(states[:, :3].T, self.x[i], self.y[i])
+            out[f"damper_{c}_m"] = states[:, 3 + i] - body
+            out[f"tire_load_{c}_N"] = self.kt[i] * (road[:, i] - states[:, 3 + i]) + self.ct[i] * (
+                road_vel[:, i] - states[:, 10 + i])
+            out[f"hub_acc_{c}_mps2"] = acc[:, 3 + i]
+            out[f"body_acc_{c}_mps2"] = self.heights(acc[:, :3].T, self.x[i], self.y[i])
+        for j, axle in enumerate(("front", "rear")):
+            out[f"{axle}_ride_height_m"] = (self.heights(states[:, :3].T, self.axle_x[j], 0.0)
+                                            - road[:, 2 * j:2 * j + 2].mean(axis=1))
+        return out
