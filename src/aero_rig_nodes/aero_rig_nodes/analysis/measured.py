@@ -87,6 +87,18 @@ def validate(time_s: np.ndarray, channels: dict[str, np.ndarray], source: str, *
     missing = [c for c in REQUIRED[1:] if c not in channels]
     if missing:
         raise MeasuredDataError(f"{source}: missing required column(s): {', '.join(missing)}")
+    check_samples(time_s, channels, source, PHYSICAL_BOUND, UNITS)
+    unknown = [c for c in channels if c not in REQUIRED + OPTIONAL]
+    if unknown:
+        raise MeasuredDataError(f"{source}: unknown channel(s) {', '.join(unknown)}; "
+                                f"allowed: {', '.join(REQUIRED[1:] + OPTIONAL)}")
+    return MeasuredRecord(time_s, channels, source, dict(meta or {}))
+
+
+def check_samples(time_s: np.ndarray, channels: dict[str, np.ndarray], source: str,
+                  bounds: dict[str, float], units: dict[str, str]) -> None:
+    """What every measured-data contract asks of its samples: at least 3 rows, every value
+    finite and inside its physical bound, time strictly increasing at a constant rate."""
     if time_s.size < 3:
         raise MeasuredDataError(f"{source}: {time_s.size} rows; need at least 3")
     for name, values in (("time_s", time_s), *channels.items()):
@@ -95,12 +107,12 @@ def validate(time_s: np.ndarray, channels: dict[str, np.ndarray], source: str, *
             raise MeasuredDataError(f"{source}: column {name} has {bad.size} NaN/Inf/empty value(s), "
                                     f"first at data row {bad[0] + 1}")
     for name, values in channels.items():
-        bound = PHYSICAL_BOUND.get(name)
+        bound = bounds.get(name)
         beyond = np.flatnonzero(np.abs(values) > bound) if bound is not None else np.empty(0, int)
         if beyond.size:
             i = int(beyond[0])
             raise MeasuredDataError(f"{source}: column {name} has {beyond.size} value(s) beyond +/-{bound:g} "
-                                    f"{UNITS[name]}, first {values[i]:.6g} at data row {i + 1}: not a physical "
+                                    f"{units[name]}, first {values[i]:.6g} at data row {i + 1}: not a physical "
                                     "value (units?)")
     steps = np.diff(time_s)
     if np.any(steps <= 0):
@@ -111,15 +123,17 @@ def validate(time_s: np.ndarray, channels: dict[str, np.ndarray], source: str, *
         row = int(np.argmax(np.abs(steps - median))) + 2
         raise MeasuredDataError(f"{source}: time_s is not at a constant rate (step {steps[row - 2]:.6g} s "
                                 f"at data row {row} vs median {median:.6g} s)")
-    unknown = [c for c in channels if c not in REQUIRED + OPTIONAL]
-    if unknown:
-        raise MeasuredDataError(f"{source}: unknown channel(s) {', '.join(unknown)}; "
-                                f"allowed: {', '.join(REQUIRED[1:] + OPTIONAL)}")
-    return MeasuredRecord(time_s, channels, source, dict(meta or {}))
 
 
 def load_csv(path: str | Path) -> MeasuredRecord:
     """Read a CSV that follows the contract."""
+    time_s, columns = read_table(path, REQUIRED + OPTIONAL)
+    return validate(time_s, columns, str(path))
+
+
+def read_table(path: str | Path, allowed: tuple[str, ...]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """A measured-data CSV as (time_s, {column: values}): a header naming only ``allowed``
+    columns, ``time_s`` among them, every cell a number (an empty cell is NaN, refused later)."""
     path = Path(path)
     try:
         with path.open(newline="", encoding="utf-8") as f:
@@ -136,10 +150,9 @@ def load_csv(path: str | Path) -> MeasuredRecord:
         raise MeasuredDataError(f"{path}: cannot be read: {err.strerror or err}") from err
     if "time_s" not in header:
         raise MeasuredDataError(f"{path}: missing required column(s): time_s (header: {', '.join(header)})")
-    unknown = [h for h in header if h not in REQUIRED + OPTIONAL]
+    unknown = [h for h in header if h not in allowed]
     if unknown:
-        raise MeasuredDataError(f"{path}: unknown column(s) {', '.join(unknown)}; "
-                                f"allowed: {', '.join(REQUIRED + OPTIONAL)}")
+        raise MeasuredDataError(f"{path}: unknown column(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}")
     data = np.full((len(rows), len(header)), np.nan)
     for i, row in enumerate(rows):
         if len(row) != len(header):
@@ -151,8 +164,7 @@ def load_csv(path: str | Path) -> MeasuredRecord:
                 raise MeasuredDataError(f"{path}: data row {i + 1}, column {header[j]}: "
                                         f"{cell!r} is not a number") from err
     columns = {name: data[:, j] for j, name in enumerate(header)}
-    time_s = columns.pop("time_s")
-    return validate(time_s, columns, str(path))
+    return columns.pop("time_s"), columns
 
 
 def write_csv(record: MeasuredRecord, path: str | Path) -> None:

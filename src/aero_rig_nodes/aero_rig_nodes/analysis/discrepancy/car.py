@@ -1,0 +1,65 @@
+"""The whole car against a 7-post record: the model's channels and the residual per channel.
+
+The first step of the whole-car discrepancy loop: a record in the 7-post contract
+(``analysis.measured_car``) drives the car (``physics.effects.on_car``: the nominal car
+of a params file, with effects placed at its corners or none) with the record's posts
+and, when it has them, its loaders' measured forces; every output channel of the record
+is then set against the car's, as the residual the loop has to explain.
+
+Stated choices:
+* the car starts at its static equilibrium under the record's first inputs (``start=
+  "static"``): a DAQ record begins on a car already sagged under its loaders;
+* a record with ``speed_mps`` and no loader forces would need the wing's aero model run
+  from the speed: not yet part of the whole-car loop, refused by name; a record with
+  neither is a 4-post test in still air (no aero at all).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from aero_rig_nodes.physics.effects.on_car import CarEffect, CarEffectSimulator
+from aero_rig_nodes.physics.vehicle.config import VehicleConfig
+
+from ..measured import MeasuredDataError, MeasuredRecord
+from ..measured_car import LOADERS, car_inputs, model_outputs
+
+__all__ = ["ChannelResidual", "predict_car", "channel_residuals"]
+
+
+@dataclass(frozen=True)
+class ChannelResidual:
+    """One channel: the record's RMS about its mean, the residual's RMS and their ratio."""
+
+    channel: str
+    measured_rms: float
+    residual_rms: float
+
+    @property
+    def relative(self) -> float:
+        return self.residual_rms / self.measured_rms if self.measured_rms > 0 else float("inf")
+
+
+def predict_car(record: MeasuredRecord, config: VehicleConfig, effects: Sequence[CarEffect] = (), *,
+                substeps: int | None = None) -> dict[str, NDArray[np.float64]]:
+    """The car's value of every output channel of ``record`` (the record's channel names)."""
+    if record.has("speed_mps") and not record.has(LOADERS[0]):
+        raise MeasuredDataError(f"{record.source}: speed_mps without loader forces: the whole-car loop takes the "
+                                "loaders' measured forces (the wing's aero model from the speed is not in it yet)")
+    road, loads = car_inputs(record, config)
+    outputs = model_outputs(record, config)
+    sim = CarEffectSimulator(config, effects, record.dt_s, substeps=substeps)
+    result = sim.run(road, loads, start="static")
+    return {channel: result[label] for channel, label in outputs.items()}
+
+
+def channel_residuals(record: MeasuredRecord, predicted: dict[str, NDArray[np.float64]]) -> list[ChannelResidual]:
+    """Per channel, the RMS of the record (about its mean) and of record minus model."""
+    out = []
+    for channel, model in predicted.items():
+        measured = record[channel]
+        out.append(ChannelResidual(channel, float(np.std(measured)), float(np.sqrt(np.mean((measured - model) ** 2)))))
+    return out

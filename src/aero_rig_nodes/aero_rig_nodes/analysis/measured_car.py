@@ -1,0 +1,142 @@
+"""The 7-post measured-data contract: a whole-car record from a rig's DAQ (or a rig bag) as arrays.
+
+One row per sample at a constant rate, a header row, comma separated, SI units (README,
+"Measured data"):
+
+    inputs, required:  time_s, post_fl_m, post_fr_m, post_rl_m, post_rr_m
+                       (post displacements, up positive)
+    inputs, optional:  loader_fl_N, loader_fr_N, loader_rear_N (the loaders' measured forces
+                       on the body, positive down, mean included; all three or none),
+                       speed_mps
+    outputs, any subset with at least one per corner:
+                       damper_<c>_m       wheel-travel compression (unsprung minus sprung at
+                                          the wheel, compression positive)
+                       tire_load_<c>_N    contact-patch load change from the zero, more load positive
+                       hub_acc_<c>_mps2   vertical wheel (hub) acceleration
+                       body_acc_<c>_mps2  vertical body acceleration above the wheel
+                       front_ride_height_m, rear_ride_height_m
+                                          change of body height above the mean of that
+                                          axle's posts, at the axle centre, up positive
+
+The zero: the car's static equilibrium under gravity with no loader force and the posts at
+zero (so a static sag under the loaders' mean force is evidence, as in the one-corner
+contract). On the rig the car sits in still air: the loaders' measured forces are all the
+aero there is.
+
+Each channel maps to an output of the car's state space (``model_outputs``) and the inputs
+to the car's post and loader columns (``car_inputs``), in the car's own corner and loader
+order; everything wrong with a file is a ``MeasuredDataError`` naming the file and the
+problem, and nothing is repaired.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..physics.vehicle.config import VehicleConfig
+from .measured import MeasuredDataError, MeasuredRecord, check_samples, read_table
+
+__all__ = ["CORNERS", "POSTS", "LOADERS", "OUTPUT_CHANNELS", "load_car_csv", "validate_car", "car_inputs",
+           "model_outputs", "write_car_csv"]
+
+CORNERS = ("fl", "fr", "rl", "rr")
+AXLES = ("front", "rear")
+POSTS = tuple(f"post_{c}_m" for c in CORNERS)
+LOADERS = ("loader_fl_N", "loader_fr_N", "loader_rear_N")
+# Per-corner output channel -> the car's output field (``vehicle.statespace.CORNER_FIELDS``).
+_CORNER_OUTPUTS = {"damper_{c}_m": "suspension_compression_m", "tire_load_{c}_N": "tire_load_change_N",
+                   "hub_acc_{c}_mps2": "unsprung_acc_mps2", "body_acc_{c}_mps2": "sprung_acc_mps2"}
+OUTPUT_CHANNELS = tuple(p.format(c=c) for p in _CORNER_OUTPUTS for c in CORNERS) + tuple(
+    f"{a}_ride_height_m" for a in AXLES)
+ALLOWED = ("time_s",) + POSTS + LOADERS + ("speed_mps",) + OUTPUT_CHANNELS
+# Physical bounds (|value| <=): beyond them a cell is a unit slip or garbage, not a measurement.
+_BOUND_BY_UNIT = {"m": 1.0, "N": 1e6, "mps2": 1e4, "mps": 150.0}
+
+
+def _unit(name: str) -> str:
+    return name.rsplit("_", 1)[1]
+
+
+BOUNDS = {name: _BOUND_BY_UNIT[_unit(name)] for name in ALLOWED[1:]}
+UNITS = {name: {"mps2": "m/s^2", "mps": "m/s"}.get(_unit(name), _unit(name)) for name in ALLOWED[1:]}
+
+
+def validate_car(time_s: np.ndarray, channels: dict[str, np.ndarray], source: str, *,
+                 meta: dict[str, object] | None = None) -> MeasuredRecord:
+    """Check a whole-car record against the contract; return it or raise MeasuredDataError."""
+    missing = [c for c in POSTS if c not in channels]
+    if missing:
+        raise MeasuredDataError(f"{source}: missing required column(s): {', '.join(missing)}")
+    unknown = [c for c in channels if c not in ALLOWED]
+    if unknown:
+        raise MeasuredDataError(f"{source}: unknown channel(s) {', '.join(unknown)}; allowed: {', '.join(ALLOWED[1:])}")
+    loaders = [c for c in LOADERS if c in channels]
+    if loaders and len(loaders) != len(LOADERS):
+        raise MeasuredDataError(f"{source}: loader forces {', '.join(loaders)} without "
+                                f"{', '.join(c for c in LOADERS if c not in channels)}: all three or none")
+    blind = [c for c in CORNERS if not any(p.format(c=c) in channels for p in _CORNER_OUTPUTS)]
+    if blind:
+        raise MeasuredDataError(f"{source}: no output channel at corner(s) {', '.join(blind)} (need at least one "
+                                f"of {', '.join(p.format(c=blind[0]) for p in _CORNER_OUTPUTS)} per corner)")
+    check_samples(time_s, channels, source, BOUNDS, UNITS)
+    return MeasuredRecord(time_s, channels, source, dict(meta or {}))
+
+
+def load_car_csv(path: str | Path) -> MeasuredRecord:
+    """Read a 7-post CSV that follows the contract."""
+    time_s, columns = read_table(path, ALLOWED)
+    return validate_car(time_s, columns, str(path))
+
+
+def write_car_csv(record: MeasuredRecord, path: str | Path) -> None:
+    """Write a whole-car record in the contract's format (full float precision)."""
+    names = [n for n in ALLOWED[1:] if record.has(n)]
+    table = np.column_stack([record.time_s] + [record.channels[n] for n in names])
+    np.savetxt(path, table, delimiter=",", header=",".join(["time_s"] + names), comments="", fmt="%.17g")
+
+
+def _car_corner(config: VehicleConfig, corner: str) -> str:
+    """The car's name of a contract corner (the car's names are matched case-blind: FL = fl)."""
+    for name in config.corner_names:
+        if name.lower() == corner:
+            return name
+    raise MeasuredDataError(f"the car {config.name!r} has no corner {corner!r} (its corners: "
+                            f"{', '.join(config.corner_names)}); a 7-post record needs fl, fr, rl, rr")
+
+
+def model_outputs(record: MeasuredRecord, config: VehicleConfig) -> dict[str, str]:
+    """Each output channel of the record -> the car's output label (``plant_lti`` outputs)."""
+    out = {}
+    for pattern, field in _CORNER_OUTPUTS.items():
+        for c in CORNERS:
+            if record.has(pattern.format(c=c)):
+                out[pattern.format(c=c)] = f"{field}[{_car_corner(config, c)}]"
+    for axle in AXLES:
+        if record.has(f"{axle}_ride_height_m"):
+            if axle not in config.axle_names:
+                raise MeasuredDataError(f"the car {config.name!r} has no axle {axle!r} (its axles: "
+                                        f"{', '.join(config.axle_names)})")
+            out[f"{axle}_ride_height_m"] = f"ride_height_change_m[{axle}]"
+    return out
+
+
+def car_inputs(record: MeasuredRecord, config: VehicleConfig) -> tuple[np.ndarray, np.ndarray | None]:
+    """The posts (N, n_corners) and the loaders' forces (N, 3) or None, in the car's order.
+
+    The contract's loaders are the 7-post rig's: front left, front right, rear (on the centre
+    line); the car's loaders are matched by their places (left, right, centre)."""
+    road = np.zeros((len(record), config.n_corners))
+    for c in CORNERS:
+        road[:, config.corner_names.index(_car_corner(config, c))] = record[f"post_{c}_m"]
+    if not record.has(LOADERS[0]):
+        return road, None
+    if len(config.loader_names) != 3:
+        raise MeasuredDataError(f"the car {config.name!r} has {len(config.loader_names)} loader(s): a 7-post "
+                                "record's three loader forces need a car with three")
+    front = np.argsort(-config.loader_x_m, kind="stable")[:2]
+    left, right = sorted(front, key=lambda i: -config.loader_y_m[i])
+    rear = next(i for i in range(3) if i not in (left, right))
+    loads = np.zeros((len(record), 3))
+    loads[:, left], loads[:, right], loads[:, rear] = (record[name] for name in LOADERS)
+    return road, loads

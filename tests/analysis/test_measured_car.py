@@ -1,0 +1,126 @@
+"""The 7-post measured-data contract, and the whole car set against a record in it.
+
+Records come from the F4 written out for the tests (``tests/support/f4_truth.py``: its own
+equations and integrator) at a DAQ's noise (wheel travel and ride heights 20 um, tyre loads
+3 N, accelerations 0.05 m/s^2, the loaders' load cells 3 N). A nominal record against the
+nominal car leaves a residual at the noise on every channel; a bump stop the model lacks
+shows at its corner.
+"""
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+
+from aero_rig_nodes.analysis.discrepancy.car import channel_residuals, predict_car
+from aero_rig_nodes.analysis.measured import MeasuredDataError, MeasuredRecord
+from aero_rig_nodes.analysis.measured_car import (LOADERS, OUTPUT_CHANNELS, POSTS, car_inputs, load_car_csv,
+                                                  validate_car, write_car_csv)
+from aero_rig_nodes.physics.vehicle import CarParams, VehicleConfig
+
+from support.f4_truth import CORNERS, F4Equations
+
+RATE_HZ = 500.0
+DT = 1.0 / RATE_HZ
+NOISE = {"m": 20e-6, "N": 3.0, "mps2": 0.05}
+PARAMS = CarParams.named("f4_single_seater")
+CONFIG = VehicleConfig.from_car_params(PARAMS)
+
+
+def _noise(channel: str) -> float:
+    return NOISE[channel.rsplit("_", 1)[1]]
+
+
+@functools.lru_cache(maxsize=None)
+def record(bump_corner: int | None = None, seconds: float = 6.0) -> MeasuredRecord:
+    rng = np.random.default_rng(7)
+    n = int(seconds * RATE_HZ)
+    t = np.arange(n) * DT
+    fade = np.clip(t / 0.5, 0.0, 1.0)
+    # Posts: a random road, 0.5-20 Hz, 3 mm RMS per post (independent posts: heave, pitch, roll, warp).
+    spec = np.fft.rfft(rng.standard_normal((n, 4)), axis=0)
+    f = np.fft.rfftfreq(n, DT)
+    spec[(f < 0.5) | (f > 20.0)] = 0.0
+    road = np.fft.irfft(spec, n, axis=0)
+    road *= 0.003 / road.std(axis=0) * fade[:, None]
+    loads = np.array([900.0, 900.0, 1300.0]) + 150.0 * np.sin(2 * np.pi * 2.0 * t)[:, None] * fade[:, None]
+    car = F4Equations(PARAMS, DT, (bump_corner, 0.003, 100000.0) if bump_corner is not None else (0, 1.0, 0.0))
+    states = car.run(road, loads, x0=car.static_state(road[0], loads[0]))
+    clean = car.channels(states, road, loads)
+    channels = {name: v + _noise(name) * rng.standard_normal(n) for name, v in clean.items()}
+    channels.update({p: road[:, i] for i, p in enumerate(POSTS)})
+    channels.update({name: loads[:, j] + 3.0 * rng.standard_normal(n) for j, name in enumerate(LOADERS)})
+    return validate_car(t, channels, f"f4 truth (bump stop at {bump_corner})")
+
+
+def test_a_nominal_record_leaves_the_noise_on_every_channel():
+    rec = record()
+    rows = channel_residuals(rec, predict_car(rec, CONFIG))
+    assert {r.channel for r in rows} == set(OUTPUT_CHANNELS)
+    for r in rows:
+        sigma = _noise(r.channel)
+        # The loaders' load-cell noise (3 N) drives the model too: it reaches the body accelerations
+        # directly (about 0.7 of their own noise here), the rest stays at the sensors' noise.
+        assert 0.8 * sigma <= r.residual_rms <= 1.5 * sigma, (r.channel, r.residual_rms, sigma)
+        assert r.measured_rms > 3 * sigma, r.channel        # the test moved every channel
+
+
+def test_a_bump_stop_the_model_lacks_shows_at_its_corner():
+    rec = record(bump_corner=2)                             # rear left
+    excess = {}
+    for r in channel_residuals(rec, predict_car(rec, CONFIG)):
+        excess[r.channel] = r.residual_rms / _noise(r.channel)
+    dampers = {c: excess[f"damper_{c}_m"] for c in CORNERS}
+    assert dampers["rl"] > 5.0, dampers
+    assert max(dampers, key=dampers.get) == "rl", dampers
+
+
+def test_the_record_round_trips_through_its_csv(tmp_path):
+    rec = record()
+    path = tmp_path / "seven_post.csv"
+    write_car_csv(rec, path)
+    back = load_car_csv(path)
+    assert np.array_equal(back.time_s, rec.time_s)
+    assert set(back.channels) == set(rec.channels)
+    for name, values in rec.channels.items():
+        assert np.array_equal(back[name], values), name
+
+
+def test_the_posts_and_loaders_go_to_the_cars_own_columns():
+    rec = record()
+    road, loads = car_inputs(rec, CONFIG)
+    for i, c in enumerate(CORNERS):
+        assert np.array_equal(road[:, CONFIG.corner_names.index(c.upper())], rec[f"post_{c}_m"])
+    assert np.array_equal(loads[:, CONFIG.loader_names.index("rear")], rec["loader_rear_N"])
+    assert np.array_equal(loads[:, CONFIG.loader_names.index("FR")], rec["loader_fr_N"])
+
+
+def _minimal(n: int = 5) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    t = np.arange(n) * DT
+    channels = {p: np.zeros(n) for p in POSTS}
+    channels.update({f"damper_{c}_m": np.zeros(n) for c in CORNERS})
+    return t, channels
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda ch: ch.pop("post_rr_m"), "missing required column(s): post_rr_m"),
+    (lambda ch: ch.update(loader_fl_N=np.zeros(5)), "loader forces loader_fl_N without loader_fr_N, loader_rear_N"),
+    (lambda ch: ch.pop("damper_fr_m"), "no output channel at corner(s) fr"),
+    (lambda ch: ch.update(damper_rl_in=np.zeros(5)), "unknown channel(s) damper_rl_in"),
+    (lambda ch: ch["damper_fl_m"].__setitem__(2, np.nan), "column damper_fl_m has 1 NaN"),
+    (lambda ch: ch["post_fl_m"].__setitem__(3, 5.0), "column post_fl_m has 1 value(s) beyond +/-1 m"),
+])
+def test_a_record_outside_the_contract_is_refused_by_name(change, message):
+    t, channels = _minimal()
+    change(channels)
+    with pytest.raises(MeasuredDataError) as err:
+        validate_car(t, channels, "lab.csv")
+    assert message in str(err.value) and str(err.value).startswith("lab.csv: ")
+
+
+def test_speed_without_loader_forces_is_refused_not_guessed():
+    t, channels = _minimal()
+    channels["speed_mps"] = np.full(5, 50.0)
+    with pytest.raises(MeasuredDataError, match="speed_mps without loader forces"):
+        predict_car(validate_car(t, channels, "lab.csv"), CONFIG)
