@@ -15,42 +15,21 @@ import pytest
 
 from aero_rig_nodes.analysis.discrepancy.car import channel_residuals, predict_car
 from aero_rig_nodes.analysis.measured import MeasuredDataError, MeasuredRecord
-from aero_rig_nodes.analysis.measured_car import (LOADERS, OUTPUT_CHANNELS, POSTS, car_inputs, load_car_csv,
-                                                  validate_car, write_car_csv)
+from aero_rig_nodes.analysis.measured_car import (OUTPUT_CHANNELS, POSTS, car_inputs, load_car_csv, validate_car,
+                                                  write_car_csv)
 from aero_rig_nodes.physics.vehicle import CarParams, VehicleConfig
 
-from support.f4_truth import CORNERS, F4Equations
+from support.f4_truth import CORNERS, channel_noise, f4_record
 
-RATE_HZ = 500.0
-DT = 1.0 / RATE_HZ
-NOISE = {"m": 20e-6, "N": 3.0, "mps2": 0.05}
 PARAMS = CarParams.named("f4_single_seater")
 CONFIG = VehicleConfig.from_car_params(PARAMS)
-
-
-def _noise(channel: str) -> float:
-    return NOISE[channel.rsplit("_", 1)[1]]
+DT = 1.0 / 500.0
 
 
 @functools.lru_cache(maxsize=None)
-def record(bump_corner: int | None = None, seconds: float = 6.0) -> MeasuredRecord:
-    rng = np.random.default_rng(7)
-    n = int(seconds * RATE_HZ)
-    t = np.arange(n) * DT
-    fade = np.clip(t / 0.5, 0.0, 1.0)
-    # Posts: a random road, 0.5-20 Hz, 3 mm RMS per post (independent posts: heave, pitch, roll, warp).
-    spec = np.fft.rfft(rng.standard_normal((n, 4)), axis=0)
-    f = np.fft.rfftfreq(n, DT)
-    spec[(f < 0.5) | (f > 20.0)] = 0.0
-    road = np.fft.irfft(spec, n, axis=0)
-    road *= 0.003 / road.std(axis=0) * fade[:, None]
-    loads = np.array([900.0, 900.0, 1300.0]) + 150.0 * np.sin(2 * np.pi * 2.0 * t)[:, None] * fade[:, None]
-    car = F4Equations(PARAMS, DT, (bump_corner, 0.003, 100000.0) if bump_corner is not None else (0, 1.0, 0.0))
-    states = car.run(road, loads, x0=car.static_state(road[0], loads[0]))
-    clean = car.channels(states, road, loads)
-    channels = {name: v + _noise(name) * rng.standard_normal(n) for name, v in clean.items()}
-    channels.update({p: road[:, i] for i, p in enumerate(POSTS)})
-    channels.update({name: loads[:, j] + 3.0 * rng.standard_normal(n) for j, name in enumerate(LOADERS)})
+def record(bump_corner: int | None = None) -> MeasuredRecord:
+    truth = {} if bump_corner is None else {"bump": (bump_corner, 0.003, 100000.0)}
+    t, channels = f4_record(PARAMS, **truth)
     return validate_car(t, channels, f"f4 truth (bump stop at {bump_corner})")
 
 
@@ -59,7 +38,7 @@ def test_a_nominal_record_leaves_the_noise_on_every_channel():
     rows = channel_residuals(rec, predict_car(rec, CONFIG))
     assert {r.channel for r in rows} == set(OUTPUT_CHANNELS)
     for r in rows:
-        sigma = _noise(r.channel)
+        sigma = channel_noise(r.channel)
         # The loaders' load-cell noise (3 N) drives the model too: it reaches the body accelerations
         # directly (about 0.7 of their own noise here), the rest stays at the sensors' noise.
         assert 0.8 * sigma <= r.residual_rms <= 1.5 * sigma, (r.channel, r.residual_rms, sigma)
@@ -70,7 +49,7 @@ def test_a_bump_stop_the_model_lacks_shows_at_its_corner():
     rec = record(bump_corner=2)                             # rear left
     excess = {}
     for r in channel_residuals(rec, predict_car(rec, CONFIG)):
-        excess[r.channel] = r.residual_rms / _noise(r.channel)
+        excess[r.channel] = r.residual_rms / channel_noise(r.channel)
     dampers = {c: excess[f"damper_{c}_m"] for c in CORNERS}
     assert dampers["rl"] > 5.0, dampers
     assert max(dampers, key=dampers.get) == "rl", dampers

@@ -21,7 +21,10 @@ CORNERS = ("fl", "fr", "rl", "rr")
 
 
 class F4Equations:
-    def __init__(self, p: CarParams, dt_s: float, bump: tuple[int, float, float] = (0, 1.0, 0.0)) -> None:
+    def __init__(self, p: CarParams, dt_s: float, bump: tuple[int, float, float] = (0, 1.0, 0.0), *,
+                 wheel_rate_change: tuple[int, float] = (0, 0.0)) -> None:
+        """``bump``: (corner, gap m, rate N/m) of a bump stop; ``wheel_rate_change``: (corner, N/m)
+        added to that corner's wheel rate (a spring the nominal does not know)."""
         ch, fa, ra = p.chassis, p.front_axle, p.rear_axle
         a, b = ch.cg_to_front_axle_m, ch.cg_to_rear_axle_m
         axles = [fa, fa, ra, ra]
@@ -41,6 +44,7 @@ class F4Equations:
         self.loader_x = np.array([ld.front_x_m, ld.front_x_m, ld.rear_x_m])
         self.loader_y = np.array([ld.front_y_m, -ld.front_y_m, 0.0])
         self.bump = bump                     # (corner, gap m, rate N/m)
+        self.k[wheel_rate_change[0]] += wheel_rate_change[1]
 
     def heights(self, body, x, y):
         return body[0] - x * body[1] + y * body[2]
@@ -118,3 +122,40 @@ class F4Equations:
             out[f"{axle}_ride_height_m"] = (self.heights(states[:, :3].T, self.axle_x[j], 0.0)
                                             - road[:, 2 * j:2 * j + 2].mean(axis=1))
         return out
+
+
+# ---- a 7-post record of it, at a DAQ's noise --------------------------------------------------
+NOISE = {"m": 20e-6, "N": 3.0, "mps2": 0.05}    # wheel travel and ride heights, tyre loads, accelerations
+LOAD_CELL_NOISE_N = 3.0
+
+
+def channel_noise(channel: str) -> float:
+    """The DAQ noise of an output channel, by its unit suffix."""
+    return NOISE[channel.rsplit("_", 1)[1]]
+
+
+def f4_record(params: CarParams, *, rate_hz: float = 500.0, seconds: float = 6.0, seed: int = 7, **truth):
+    """Channels of a 7-post run (contract names) of the F4 written out here, from rest under
+    its loaders: a random road on the four posts (0.5-20 Hz, 3 mm RMS each: heave, pitch,
+    roll and warp all in it), loaders at 900 / 900 / 1300 N with a 2 Hz +-150 N swing, faded
+    in over 0.5 s; the outputs with DAQ noise, the loader forces with load-cell noise.
+    ``truth``: ``F4Equations`` keywords (a bump stop, a wheel-rate change). Returns (time_s, channels)."""
+    rng = np.random.default_rng(seed)
+    dt = 1.0 / rate_hz
+    n = int(seconds * rate_hz)
+    t = np.arange(n) * dt
+    fade = np.clip(t / 0.5, 0.0, 1.0)[:, None]
+    spec = np.fft.rfft(rng.standard_normal((n, 4)), axis=0)
+    f = np.fft.rfftfreq(n, dt)
+    spec[(f < 0.5) | (f > 20.0)] = 0.0
+    road = np.fft.irfft(spec, n, axis=0)
+    road *= 0.003 / road.std(axis=0) * fade
+    loads = np.array([900.0, 900.0, 1300.0]) + 150.0 * np.sin(2 * np.pi * 2.0 * t)[:, None] * fade
+    car = F4Equations(params, dt, **truth)
+    states = car.run(road, loads, x0=car.static_state(road[0], loads[0]))
+    channels = {name: v + channel_noise(name) * rng.standard_normal(n)
+                for name, v in car.channels(states, road, loads).items()}
+    channels.update({f"post_{c}_m": road[:, i] for i, c in enumerate(CORNERS)})
+    channels.update({name: loads[:, j] + LOAD_CELL_NOISE_N * rng.standard_normal(n)
+                     for j, name in enumerate(("loader_fl_N", "loader_fr_N", "loader_rear_N"))})
+    return t, channels

@@ -150,6 +150,11 @@ class CarEffectSimulator:
         h = self.dt_s / (self.substeps if self.nonlinear else 1)
         self._ad, self._bd, _ = discretise_exact(self.sysc.A, self.sysc.B, h, "zoh")
 
+    @property
+    def discrete(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(Ad, Bd) of the car at the (sub)step: the state map and every input's column (``sysc``'s order)."""
+        return self._ad, self._bd
+
     def _inputs(self, road_m: ArrayLike, loader_force_N: ArrayLike | None) -> NDArray[np.float64]:
         cfg = self.config
         road = np.atleast_2d(np.asarray(road_m, float))

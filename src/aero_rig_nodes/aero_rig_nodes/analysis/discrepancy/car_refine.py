@@ -1,0 +1,121 @@
+"""Output-error refinement of the whole car's screened candidates, and which of them holds.
+
+Each surviving candidate of ``car_screen`` (an effect at one corner) is fitted by
+``scipy.optimize.least_squares`` on the full simulation of the car with that effect
+(``physics.effects.on_car``), every parameter the effect fits, within its physical bounds,
+over the fit part of the record and all channels at once (noise-weighted, as the screen);
+then scored on the held-out part. The best held-out score wins; candidates whose held-out
+sums of squares lie within ``indistinguishable`` of the best's (the noise's own spread,
+sqrt(2 n) for n weighted values) are named with it: this record cannot tell them apart.
+
+Stated choices: the candidates refined are the significant ones within ``REFINE_SHARE`` of
+the best screened gain, at most ``MAX_REFINED`` (a screen ranks; it does not decide);
+``least_squares`` with at most ``MAX_EVALUATIONS`` evaluations from the screened values.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+from scipy import optimize
+
+from aero_rig_nodes.physics.effects import REGISTRY
+from aero_rig_nodes.physics.effects.on_car import CarEffect, CarEffectSimulator
+from aero_rig_nodes.physics.errors import PhysicsError
+from aero_rig_nodes.physics.vehicle.config import VehicleConfig
+
+from ..measured import MeasuredRecord
+from .car_screen import CarCandidate, CarResidual, screen_car
+
+__all__ = ["RefinedCandidate", "CarFinding", "refine_car", "find_car_effect", "REFINE_SHARE", "MAX_REFINED"]
+
+REFINE_SHARE, MAX_REFINED, MAX_EVALUATIONS = 0.3, 4, 40
+
+
+@dataclass(frozen=True)
+class RefinedCandidate:
+    effect: str
+    corner: str
+    params: Mapping[str, float]
+    j_fit: float
+    j_hold: float
+
+    @property
+    def label(self) -> str:
+        return f"{self.effect}[{self.corner}]"
+
+
+@dataclass(frozen=True)
+class CarFinding:
+    """The verdict of the first whole-car pass: the effect and corner that hold, or none."""
+
+    status: str                                  # "no significant effect" | "effect found"
+    best: RefinedCandidate | None
+    indistinguishable: tuple[RefinedCandidate, ...]
+    j0_hold: float
+    screened: tuple[CarCandidate, ...]
+
+
+def indistinguishable(n_values: int) -> float:
+    """Held-out sums of squares closer than this are the same within the noise (module docstring)."""
+    return math.sqrt(2.0 * n_values)
+
+
+def _simulate(res: CarResidual, cand: CarEffect) -> np.ndarray:
+    sim = CarEffectSimulator(res.config, [cand], res.dt)
+    out = sim.run(res.road, res.loads, start="static")
+    return out.outputs[:, res.rows]
+
+
+def refine_car(res: CarResidual, cand: CarCandidate) -> RefinedCandidate:
+    """One candidate fitted by output error (module docstring)."""
+    effect = REGISTRY[cand.effect]
+    free = [p for p in effect.parameters if p.fit]
+    bounds = effect.bounds(None)
+    lo = np.array([bounds[p.name][0] for p in free])
+    hi = np.array([bounds[p.name][1] for p in free])
+    start = {**effect.defaults(), **cand.params}
+    x0 = np.clip([start[p.name] for p in free], lo, hi)
+    fixed = {k: v for k, v in start.items() if k not in {p.name for p in free}}
+    base = res.out.outputs[:, res.rows]
+
+    def weighted(x: np.ndarray) -> np.ndarray:
+        params = {**fixed, **{p.name: float(v) for p, v in zip(free, x)}}
+        try:
+            model = _simulate(res, CarEffect(effect, cand.corner, params))
+        except PhysicsError:
+            return np.full(res.w0.size, 1e6)          # a diverging car: far from the record
+        return (res.w0 - (model - base) / res.sigma).ravel()
+
+    scale = np.array([p.scale for p in free])
+    fit_rows = np.repeat(res.fit, res.w0.shape[1])
+    sol = optimize.least_squares(lambda x: weighted(x)[fit_rows], x0, bounds=(lo, hi), x_scale=scale,
+                                 max_nfev=MAX_EVALUATIONS)
+    w = weighted(sol.x).reshape(res.w0.shape)
+    params = {**fixed, **{p.name: float(v) for p, v in zip(free, sol.x)}}
+    return RefinedCandidate(cand.effect, cand.corner, params, float(np.sum(w[res.fit] ** 2)),
+                            float(np.sum(w[res.hold] ** 2)))
+
+
+def _to_refine(screened: Sequence[CarCandidate]) -> list[CarCandidate]:
+    significant = [c for c in screened if c.significant]
+    if not significant:
+        return []
+    best = significant[0].gain_hold
+    return [c for c in significant if c.gain_hold >= REFINE_SHARE * best][:MAX_REFINED]
+
+
+def find_car_effect(record: MeasuredRecord, config: VehicleConfig) -> CarFinding:
+    """Screen every effect at every corner, refine the few that lead, name what holds."""
+    res = CarResidual(record, config)
+    screened = tuple(screen_car(record, config, residual=res))
+    j0_hold = float(np.sum(res.w0[res.hold] ** 2))
+    refined = sorted((refine_car(res, c) for c in _to_refine(screened)), key=lambda r: r.j_hold)
+    if not refined:
+        return CarFinding("no significant effect", None, (), j0_hold, screened)
+    best = refined[0]
+    spread = indistinguishable(int(res.hold.sum()) * res.w0.shape[1])
+    twins = tuple(r for r in refined[1:] if r.j_hold - best.j_hold < spread)
+    return CarFinding("effect found", best, twins, j0_hold, screened)

@@ -1,0 +1,158 @@
+"""Screening the effect library at every corner of the car against a 7-post record's residual.
+
+The whole car's first pass, as the one-corner ``screen``: each candidate (an effect of the
+library at one corner) has its force regressors evaluated on the nominal car's signals at
+that corner, pushed through the car's linear part at that corner's force inputs
+(``physics.effects.corner_terms``: the same columns the effect would act through) and
+fitted to the noise-weighted residual of all channels at once by linear least squares
+(nonlinear parameters on the effect's screening grid). Each candidate is scored by how much
+it lowers the weighted sum of squares on the held-out end of the record; the ranking says
+which effect, and where on the car, a refinement should fit first.
+
+Stated choices:
+* noise per channel: the residual's spectrum near Nyquist (``residual.noise_sigma``), so it
+  does not depend on the model being right;
+* fit on the first ``FIT_FRACTION`` of the record, held-out on the rest;
+* a candidate is significant when its held-out gain passes ``min_gain(n)``: 25 (a chi-square
+  of one degree of freedom at about 5 sigma) and 0.1 % of the held-out noise sum of squares;
+* a regressor's response starts at its own equilibrium under its first value (the car was
+  at rest under it before the record, as ``predict_car`` starts the car);
+* left out on the car: aero effects (the loaders' measured forces are all the aero there is)
+  and the rig's guide friction (a 7-post car rides on its tyres, not on guides).
+"""
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+from numpy.typing import NDArray
+
+from aero_rig_nodes.physics.effects import FORCE_FIELDS, REGISTRY, Effect, Forces, Signals, sample_road_velocity
+from aero_rig_nodes.physics.effects.on_car import CarEffectSimulator
+from aero_rig_nodes.physics.modal import ModalSimulator
+from aero_rig_nodes.physics.vehicle.config import VehicleConfig
+
+from ..measured import MeasuredRecord
+from ..measured_car import car_inputs, model_outputs
+from .residual import noise_sigma
+
+__all__ = ["CarCandidate", "CarResidual", "screen_car", "min_gain", "FIT_FRACTION", "NOT_ON_THE_CAR"]
+
+FIT_FRACTION = 0.7
+NOT_ON_THE_CAR = ("guide_friction",)
+
+
+@dataclass(frozen=True)
+class CarCandidate:
+    """One effect at one corner: its screened parameters and its gains (weighted SSE drops)."""
+
+    effect: str
+    corner: str
+    params: Mapping[str, float]
+    gain_fit: float
+    gain_hold: float
+    significant: bool
+
+    @property
+    def label(self) -> str:
+        return f"{self.effect}[{self.corner}]"
+
+
+def min_gain(n_hold_values: int) -> float:
+    """The held-out gain a candidate needs to be significant (module docstring)."""
+    return max(25.0, 1e-3 * n_hold_values)
+
+
+class CarResidual:
+    """The nominal car on the record: its outputs, the weighted residual, the force responses."""
+
+    def __init__(self, record: MeasuredRecord, config: VehicleConfig) -> None:
+        self.config, self.dt = config, record.dt_s
+        self.road, self.loads = car_inputs(record, config)
+        channels = model_outputs(record, config)
+        self.sim = CarEffectSimulator(config, [], self.dt)
+        self.out = self.sim.run(self.road, self.loads, start="static")
+        labels = list(self.out.labels)
+        self.rows = [labels.index(label) for label in channels.values()]
+        residual = np.column_stack([record[ch] - self.out[label] for ch, label in channels.items()])
+        self.sigma = np.array([noise_sigma(residual[:, j], record.rate_hz) for j in range(residual.shape[1])])
+        self.w0 = residual / self.sigma
+        n = len(record)
+        self.fit = np.arange(n) < int(FIT_FRACTION * n)
+        self.hold = ~self.fit
+        self._responses: dict[str, ModalSimulator] = {}
+
+    def signals(self, corner: str) -> Signals:
+        o, i = self.out, self.config.corner_names.index(corner)
+        road = self.road[:, i]
+        return Signals(o[f"sprung_disp_m[{corner}]"], o[f"unsprung_disp_m[{corner}]"], o[f"sprung_vel_mps[{corner}]"],
+                       o[f"unsprung_vel_mps[{corner}]"], road, sample_road_velocity(road, self.dt),
+                       o[f"sprung_acc_mps2[{corner}]"], o[f"unsprung_acc_mps2[{corner}]"], None, self.dt)
+
+    def response(self, corner: str, forces: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The weighted channels' response to the five forces (N, 5) held at ``corner``."""
+        sysc = self.sim.sysc
+        cols = [list(sysc.input_labels).index(f"{f}[{corner}]") for f in FORCE_FIELDS]
+        if corner not in self._responses:
+            ad, bd = self.sim.discrete
+            c, d = np.asarray(sysc.C)[self.rows], np.asarray(sysc.D)[np.ix_(self.rows, cols)]
+            self._responses[corner] = ModalSimulator(ad, bd[:, cols], c, d)
+        x0 = np.linalg.solve(np.asarray(sysc.A), -np.asarray(sysc.B)[:, cols] @ forces[0])
+        return np.asarray(self._responses[corner].run(forces, x0)) / self.sigma
+
+
+def _force_matrix(forces: Forces, n: int) -> NDArray[np.float64]:
+    return np.column_stack([np.broadcast_to(np.asarray(f, float), (n,)) for f in forces])
+
+
+def _grid(effect: Effect, sig: Signals) -> list[dict[str, float]]:
+    axes = []
+    for p in effect.parameters:
+        if p.fit and not p.linear:
+            values = effect.screen_grid(p.name, sig)
+            axes.append((p.name, np.linspace(p.lower, p.upper, 9) if values is None else np.asarray(values)))
+    return [{name: float(v) for (name, _), v in zip(axes, combo)} for combo in itertools.product(*[v for _, v in axes])] or [{}]
+
+
+def _screen_one(res: CarResidual, effect: Effect, corner: str) -> CarCandidate | None:
+    sig = res.signals(corner)
+    n = sig.road_m.size
+    lin = [p for p in effect.parameters if p.fit and p.linear]
+    if not lin:
+        return None
+    j0_fit, j0_hold = float(np.sum(res.w0[res.fit] ** 2)), float(np.sum(res.w0[res.hold] ** 2))
+    bounds = effect.bounds(None)
+    best = None
+    for point in _grid(effect, sig):
+        base = {**effect.defaults(), **point, **{p.name: 0.0 for p in lin}}
+        cols = [res.response(corner, _force_matrix(effect.force(sig, {**base, p.name: 1.0}), n)) for p in lin]
+        a = np.column_stack([c[res.fit].ravel() for c in cols])
+        theta, *_ = np.linalg.lstsq(a, res.w0[res.fit].ravel(), rcond=None)
+        theta = np.array([np.clip(t, *bounds[p.name]) for t, p in zip(theta, lin)])
+        model = sum(t * c for t, c in zip(theta, cols))
+        j_fit = float(np.sum((res.w0[res.fit] - model[res.fit]) ** 2))
+        j_hold = float(np.sum((res.w0[res.hold] - model[res.hold]) ** 2))
+        if best is None or j_fit < best[1]:
+            best = ({**point, **{p.name: float(t) for p, t in zip(lin, theta)}}, j_fit, j_hold)
+    params, j_fit, j_hold = best
+    gain_hold = j0_hold - j_hold
+    return CarCandidate(effect.name, corner, params, j0_fit - j_fit, gain_hold,
+                        gain_hold >= min_gain(int(res.hold.sum()) * res.w0.shape[1]))
+
+
+def screen_car(record: MeasuredRecord, config: VehicleConfig, *,
+               residual: "CarResidual | None" = None) -> list[CarCandidate]:
+    """Every library effect that can sit on the car, at every corner, ranked by held-out gain
+    (``residual``: the nominal car on this record, when the caller has it already)."""
+    res = residual or CarResidual(record, config)
+    rows = []
+    for name, effect in REGISTRY.items():
+        if name in NOT_ON_THE_CAR or "aero_N" in effect.acts_on:
+            continue
+        for corner in config.corner_names:
+            row = _screen_one(res, effect, corner)
+            if row is not None:
+                rows.append(row)
+    return sorted(rows, key=lambda r: -r.gain_hold)

@@ -1,0 +1,57 @@
+"""The whole car's first pass on 7-post records it never saw: the effect, and the corner it sits at.
+
+Records from the F4 written out for the tests (``tests/support/f4_truth.py``: its own
+equations and integrator, none of the project's car classes), 6 s at 500 Hz, a random road
+on the four posts and swinging loaders, at DAQ noise. Checked: a nominal record is no
+significant effect (no candidate passes the screen's threshold); a spring 4 kN/m stiffer at
+the front right is a spring error at the front right, fitted within 2 %, the residual left
+at the noise; a bump stop at the rear left (3 mm gap, 100 kN/m) is a bump stop at the rear
+left, its gap within 5 % and its rate within 10 %, not the progressive spring that also
+screens well there.
+"""
+from __future__ import annotations
+
+import functools
+
+import pytest
+
+from aero_rig_nodes.analysis.discrepancy.car_refine import find_car_effect
+from aero_rig_nodes.analysis.measured_car import validate_car
+from aero_rig_nodes.physics.vehicle import CarParams, VehicleConfig
+
+from support.f4_truth import f4_record
+
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(300)]
+PARAMS = CarParams.named("f4_single_seater")
+CONFIG = VehicleConfig.from_car_params(PARAMS)
+
+
+@functools.lru_cache(maxsize=None)
+def finding(**truth):
+    t, channels = f4_record(PARAMS, **truth)
+    return find_car_effect(validate_car(t, channels, f"f4 truth {truth}"), CONFIG)
+
+
+def test_a_nominal_record_is_no_significant_effect():
+    f = finding()
+    assert f.status == "no significant effect", [c.label for c in f.screened[:3]]
+    assert f.best is None and not any(c.significant for c in f.screened)
+
+
+def test_a_stiffer_spring_at_one_corner_is_found_at_that_corner():
+    f = finding(wheel_rate_change=(1, 4000.0))                # FR
+    assert f.status == "effect found" and f.best.label == "spring_error[FR]", f.best
+    assert f.best.params["delta_Npm"] == pytest.approx(4000.0, rel=0.02)
+    assert not f.indistinguishable
+    nominal = finding().j0_hold                               # the noise's own held-out sum of squares
+    assert f.best.j_hold < 1.05 * nominal, (f.best.j_hold, nominal)
+
+
+def test_a_bump_stop_at_one_corner_is_a_bump_stop_at_that_corner():
+    f = finding(bump=(2, 0.003, 100000.0))                    # RL
+    assert f.status == "effect found" and f.best.label == "bump_stop[RL]", (f.best, f.indistinguishable)
+    assert f.best.params["gap_m"] == pytest.approx(0.003, rel=0.05)
+    assert f.best.params["stiffness_Npm"] == pytest.approx(100000.0, rel=0.10)
+    assert not f.indistinguishable
+    assert f.best.j_hold < 0.05 * f.j0_hold                   # the residual the stop made, 95 % gone
+    assert {c.corner for c in f.screened[:3]} == {"RL"}       # the screen already points at the corner
