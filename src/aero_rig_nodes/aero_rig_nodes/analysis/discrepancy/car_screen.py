@@ -22,14 +22,13 @@ Stated choices:
 """
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass
 from typing import Mapping
 
 import numpy as np
 from numpy.typing import NDArray
 
-from aero_rig_nodes.physics.effects import FORCE_FIELDS, REGISTRY, Effect, Forces, Signals, sample_road_velocity
+from aero_rig_nodes.physics.effects import FORCE_FIELDS, REGISTRY, Effect, Signals, sample_road_velocity
 from aero_rig_nodes.physics.effects.on_car import CarEffectSimulator
 from aero_rig_nodes.physics.modal import ModalSimulator
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
@@ -37,6 +36,7 @@ from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 from ..measured import MeasuredRecord
 from ..measured_car import car_inputs, model_outputs
 from .residual import noise_sigma
+from .screen import force_matrix, screen_points
 
 __all__ = ["CarCandidate", "CarResidual", "screen_car", "min_gain", "FIT_FRACTION", "NOT_ON_THE_CAR"]
 
@@ -103,19 +103,6 @@ class CarResidual:
         return np.asarray(self._responses[corner].run(forces, x0)) / self.sigma
 
 
-def _force_matrix(forces: Forces, n: int) -> NDArray[np.float64]:
-    return np.column_stack([np.broadcast_to(np.asarray(f, float), (n,)) for f in forces])
-
-
-def _grid(effect: Effect, sig: Signals) -> list[dict[str, float]]:
-    axes = []
-    for p in effect.parameters:
-        if p.fit and not p.linear:
-            values = effect.screen_grid(p.name, sig)
-            axes.append((p.name, np.linspace(p.lower, p.upper, 9) if values is None else np.asarray(values)))
-    return [{name: float(v) for (name, _), v in zip(axes, combo)} for combo in itertools.product(*[v for _, v in axes])] or [{}]
-
-
 def _screen_one(res: CarResidual, effect: Effect, corner: str) -> CarCandidate | None:
     sig = res.signals(corner)
     n = sig.road_m.size
@@ -125,9 +112,9 @@ def _screen_one(res: CarResidual, effect: Effect, corner: str) -> CarCandidate |
     j0_fit, j0_hold = float(np.sum(res.w0[res.fit] ** 2)), float(np.sum(res.w0[res.hold] ** 2))
     bounds = effect.bounds(None)
     best = None
-    for point in _grid(effect, sig):
+    for point in screen_points(effect, sig):
         base = {**effect.defaults(), **point, **{p.name: 0.0 for p in lin}}
-        cols = [res.response(corner, _force_matrix(effect.force(sig, {**base, p.name: 1.0}), n)) for p in lin]
+        cols = [res.response(corner, force_matrix(effect.force(sig, {**base, p.name: 1.0}), n)) for p in lin]
         a = np.column_stack([c[res.fit].ravel() for c in cols])
         theta, *_ = np.linalg.lstsq(a, res.w0[res.fit].ravel(), rcond=None)
         theta = np.array([np.clip(t, *bounds[p.name]) for t, p in zip(theta, lin)])

@@ -15,7 +15,7 @@ from ...physics.effects import MODEL_OUTPUTS, REGISTRY, Effect, EffectSet, Force
 from ...physics.errors import ParameterError
 from .problem import Problem
 
-__all__ = ["screen"]
+__all__ = ["screen", "force_matrix", "screen_points"]
 
 
 def _signals(out: NDArray[np.float64], road: NDArray[np.float64], dt: float, hold: str = "zoh") -> Signals:
@@ -26,11 +26,11 @@ def _signals(out: NDArray[np.float64], road: NDArray[np.float64], dt: float, hol
                    road, rvel, col["sprung_acc_mps2"], col["unsprung_acc_mps2"], col["aero_circulatory_N"], dt)
 
 
-def _force_matrix(forces: Forces, n: int) -> NDArray[np.float64]:
+def force_matrix(forces: Forces, n: int) -> NDArray[np.float64]:
     return np.column_stack([np.broadcast_to(np.asarray(f, float), (n,)) for f in forces])
 
 
-def _grid(effect: Effect, sig: Signals) -> list[dict[str, float]]:
+def screen_points(effect: Effect, sig: Signals) -> list[dict[str, float]]:
     """Grid points over the effect's fitted nonlinear parameters (defaults elsewhere)."""
     axes = []
     for p in effect.parameters:
@@ -60,15 +60,15 @@ def screen(problem: Problem, current: EffectSet, outputs: NDArray[np.float64],
             continue
         lin = [p for p in effect.parameters if p.fit and p.linear]
         best = None
-        for point in _grid(effect, fsig):
+        for point in screen_points(effect, fsig):
             base_p = {**effect.defaults(), **point, **{p.name: 0.0 for p in lin}}
             regs, shifts = [], []
             if lin:
                 for p in lin:
-                    regs.append(_force_matrix(effect.force(sig, {**base_p, p.name: 1.0}), n))
+                    regs.append(force_matrix(effect.force(sig, {**base_p, p.name: 1.0}), n))
                     shifts.append(_static_slope(problem, current, name, base_p, p))
             else:
-                regs.append(_force_matrix(effect.force(sig, base_p), n))
+                regs.append(force_matrix(effect.force(sig, base_p), n))
                 shifts.append(np.zeros(len(problem.cols)))
             sens = [(sim.force_response(f)[:, problem.cols] + dz) / problem.sigma for f, dz in zip(regs, shifts)]
             # zero-unknown channels: the response shifts are absorbed by re-estimating their fit-segment mean
