@@ -108,3 +108,22 @@ def test_a_bad_placement_or_input_is_refused_with_its_name():
     road[3, 1] = np.nan
     with pytest.raises(PhysicsError, match="NaN"):
         sim.run(road)
+
+
+def test_variants_stepped_together_are_each_what_a_run_alone_gives():
+    """The batched finite differences of a fit: each variant equals its own run (the batch
+    kernel rounds some functions differently on arrays: 1e-12 of the effect's size)."""
+    cfg = VehicleConfig.from_car_params(CarParams.named("f4_single_seater"))
+    road = np.zeros((800, 4))
+    road[:, 3] = _road(800)
+    variants = [{"gap_m": 0.004, "stiffness_Npm": 80000.0}, {"gap_m": 0.0045, "stiffness_Npm": 80000.0},
+                {"gap_m": 0.004, "stiffness_Npm": 90000.0}]
+    stop = lambda p: [CarEffect.make("bump_stop", "RR", p)]  # noqa: E731
+    sim = CarEffectSimulator(cfg, stop(variants[0]), DT)
+    together = sim.run_variants(road, None, [[p] for p in variants])
+    nominal = CarEffectSimulator(cfg, [], DT).run(road)
+    for p, batch in zip(variants, together):
+        alone = CarEffectSimulator(cfg, stop(p), DT, substeps=sim.substeps).run(road)
+        size = np.max(np.abs(alone.outputs - nominal.outputs), axis=0)
+        assert np.all(np.abs(batch.outputs - alone.outputs) <= 1e-12 * size + 1e-15), p
+        assert size[alone.labels.index("suspension_compression_m[RR]")] > 1e-4, "the stop never engaged"

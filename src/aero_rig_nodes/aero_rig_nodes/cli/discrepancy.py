@@ -5,6 +5,7 @@
     discrepancy FRF.csv --frequency [--json out.json]       # frequency_hz, magnitude_db, phase_deg[, group]
     discrepancy paper-cfd --frequency                         # the paper's CFD points against Theodorsen
     discrepancy --write-example example.csv                   # the docs' worked-example record
+    discrepancy SEVEN_POST.csv --car car.yaml [--json out.json] [--text out.md]   # the whole car
 
 RECORD is a CSV following the measured-data contract (``analysis.measured``) or a
 rosbag2 folder recorded by the rig (``/corner_state`` and, with aero, ``/aero_load``),
@@ -15,6 +16,9 @@ between samples: a rig bag's is held over each tick (its posts hold it), a CSV's
 its samples by cubic segments (samples of a continuous road); ``--input-hold`` says otherwise. Channels
 are compared from the contract's zero (static sag and mean forces are evidence); a channel
 whose zero is not known gets a fitted offset with ``--zero-unknown``.
+With ``--car`` (a car params file, ``config/f4_single_seater.yaml`` format) the record is a
+7-post CSV (``analysis.measured_car``): the effect the car lacks and the corner it sits at
+(``analysis.discrepancy.car_refine``), and every channel's held-out residual before and after.
 ``--nominal`` is a rig params file (plain or ROS 2; an ``effects`` section is the
 nominal's own effects); default: the paper's parameters. The summary goes to stdout,
 progress to stderr on a terminal (``cli.progress``: ``--quiet`` none, ``--verbose`` in a
@@ -41,6 +45,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--write-example", metavar="CSV", help="write the worked-example record (docs/discrepancy.md) "
                    "and exit: 40 s at 1 kHz, a car with a bump stop and ground effect the nominal lacks, noise")
     p.add_argument("--nominal", help="nominal params YAML (default: the paper's)")
+    p.add_argument("--car", metavar="YAML", help="the input is a 7-post record and this the nominal car's params file")
     p.add_argument("--json", dest="json_out", help="write the JSON report here")
     p.add_argument("--params-out", help="write the corrected model as a ROS 2 params YAML")
     p.add_argument("--text", help="write the markdown summary here too")
@@ -104,6 +109,8 @@ def _run(args: argparse.Namespace) -> int:
     if not args.input:
         raise ValueError("give an input (CSV, bag folder, FRF CSV or paper-cfd) or --write-example")
 
+    if args.car:
+        return _run_car(args)
     rig, base = (load_model(args.nominal) if args.nominal else (RigParams.paper(), None))
     progress = Progress.from_args("discrepancy", args)
 
@@ -147,6 +154,40 @@ def _run(args: argparse.Namespace) -> int:
             write_json(ident, args.json_out, data)
         if args.params_out:
             write_corrected_params(ident, args.params_out)
+    if args.text:
+        Path(args.text).write_text(text, encoding="utf-8")
+    print(text, end="")
+    progress("done")
+    return 0
+
+
+def _run_car(args: argparse.Namespace) -> int:
+    """A 7-post record against a car: the effect, its corner, the channels before and after."""
+    import json
+
+    from aero_rig_nodes.analysis.discrepancy.car_refine import find_car_effect
+    from aero_rig_nodes.analysis.discrepancy.car_report import car_report, car_summary_text
+    from aero_rig_nodes.analysis.discrepancy.report import _clean
+    from aero_rig_nodes.analysis.measured_car import load_car_csv
+    from aero_rig_nodes.physics.vehicle import CarParams, VehicleConfig
+
+    unused = [flag for flag, on in (("--nominal", args.nominal), ("--frequency", args.frequency),
+                                    ("--params-out", args.params_out), ("--aero-loop", args.aero_loop),
+                                    ("--input-hold", args.input_hold), ("--zero-unknown", args.zero_unknown))
+              if on]
+    if unused:  # an option the whole-car pass would ignore is refused, not dropped
+        raise ValueError(f"{', '.join(unused)}: not options of the whole-car pass (--car)")
+    if not args.input:
+        raise ValueError("give a 7-post record (CSV) with --car")
+    progress = Progress.from_args("discrepancy", args)
+    config = VehicleConfig.from_car_params(CarParams.from_yaml(args.car))
+    record = load_car_csv(args.input)
+    progress(f"{record.source}: {len(record)} samples at {record.rate_hz:g} Hz; screening every effect at "
+             f"every corner of {config.name}")
+    report = car_report(record, config, find_car_effect(record, config))
+    text = car_summary_text(report)
+    if args.json_out:
+        Path(args.json_out).write_text(json.dumps(_clean(report), indent=2) + "\n", encoding="utf-8")
     if args.text:
         Path(args.text).write_text(text, encoding="utf-8")
     print(text, end="")

@@ -69,6 +69,42 @@ def _simulate(res: CarResidual, cand: CarEffect) -> np.ndarray:
     return out.outputs[:, res.rows]
 
 
+class _Fit:
+    """The weighted residual of one candidate as a function of its free parameters, and its
+    Jacobian by forward differences, all variants in one batched run (``run_variants``)."""
+
+    def __init__(self, res: CarResidual, effect, corner: str, free, fixed: Mapping[str, float]) -> None:
+        self.res, self.effect, self.corner, self.free, self.fixed = res, effect, corner, free, dict(fixed)
+        self.base = res.out.outputs[:, res.rows]
+        self.fit_rows = np.repeat(res.fit, res.w0.shape[1])
+        self.batched = effect.linear_terms(effect.defaults()) is None      # held forces: batch the variants
+
+    def params(self, x: np.ndarray) -> dict[str, float]:
+        return {**self.fixed, **{p.name: float(v) for p, v in zip(self.free, x)}}
+
+    def _weighted(self, model: np.ndarray) -> np.ndarray:
+        return (self.res.w0 - (model - self.base) / self.res.sigma).ravel()
+
+    def residual(self, x: np.ndarray) -> np.ndarray:
+        try:
+            return self._weighted(_simulate(self.res, CarEffect(self.effect, self.corner, self.params(x))))
+        except PhysicsError:
+            return np.full(self.res.w0.size, 1e6)      # a diverging car: far from the record
+
+    def jacobian(self, x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        steps = np.array([p.scale for p in self.free]) * 1e-3
+        steps = np.where(x + steps <= hi, steps, -steps)
+        points = [x] + [x + np.eye(len(x))[i] * steps[i] for i in range(len(x))]
+        res = self.res
+        sim = CarEffectSimulator(res.config, [CarEffect(self.effect, self.corner, self.params(x))], res.dt)
+        try:
+            outs = sim.run_variants(res.road, res.loads, [[self.params(p)] for p in points], start="static")
+        except PhysicsError:
+            return np.zeros((int(self.fit_rows.sum()), len(x)))
+        r = [self._weighted(o.outputs[:, res.rows])[self.fit_rows] for o in outs]
+        return np.column_stack([(r[i + 1] - r[0]) / steps[i] for i in range(len(x))])
+
+
 def refine_car(res: CarResidual, cand: CarCandidate) -> RefinedCandidate:
     """One candidate fitted by output error (module docstring)."""
     effect = REGISTRY[cand.effect]
@@ -78,24 +114,12 @@ def refine_car(res: CarResidual, cand: CarCandidate) -> RefinedCandidate:
     hi = np.array([bounds[p.name][1] for p in free])
     start = {**effect.defaults(), **cand.params}
     x0 = np.clip([start[p.name] for p in free], lo, hi)
-    fixed = {k: v for k, v in start.items() if k not in {p.name for p in free}}
-    base = res.out.outputs[:, res.rows]
-
-    def weighted(x: np.ndarray) -> np.ndarray:
-        params = {**fixed, **{p.name: float(v) for p, v in zip(free, x)}}
-        try:
-            model = _simulate(res, CarEffect(effect, cand.corner, params))
-        except PhysicsError:
-            return np.full(res.w0.size, 1e6)          # a diverging car: far from the record
-        return (res.w0 - (model - base) / res.sigma).ravel()
-
-    scale = np.array([p.scale for p in free])
-    fit_rows = np.repeat(res.fit, res.w0.shape[1])
-    sol = optimize.least_squares(lambda x: weighted(x)[fit_rows], x0, bounds=(lo, hi), x_scale=scale,
-                                 max_nfev=MAX_EVALUATIONS)
-    w = weighted(sol.x).reshape(res.w0.shape)
-    params = {**fixed, **{p.name: float(v) for p, v in zip(free, sol.x)}}
-    return RefinedCandidate(cand.effect, cand.corner, params, float(np.sum(w[res.fit] ** 2)),
+    fit = _Fit(res, effect, cand.corner, free, {k: v for k, v in start.items() if k not in {p.name for p in free}})
+    jac = (lambda x: fit.jacobian(x, lo, hi)) if fit.batched else "2-point"
+    sol = optimize.least_squares(lambda x: fit.residual(x)[fit.fit_rows], x0, jac=jac, bounds=(lo, hi),
+                                 x_scale=np.array([p.scale for p in free]), max_nfev=MAX_EVALUATIONS)
+    w = fit.residual(sol.x).reshape(res.w0.shape)
+    return RefinedCandidate(cand.effect, cand.corner, fit.params(sol.x), float(np.sum(w[res.fit] ** 2)),
                             float(np.sum(w[res.hold] ** 2)))
 
 

@@ -41,8 +41,18 @@ from .base import FORCE_FIELDS, Effect, LinearTerms, Signals, get_effect
 from .corner_terms import CORNER_SIGNALS, fold_gains, force_columns, signal_rows, stiffness_gains
 from .holds import sample_road_velocity
 from .simulate import substeps_for_mass
+from .stepping import held_forces
 
-__all__ = ["CarEffect", "CarEffectSimulator", "CarSimResult", "car_with_effects"]
+__all__ = ["CarEffect", "CarEffectSimulator", "CarSimResult", "car_with_effects", "CAR_STIFFNESS_STEP",
+           "CAR_MAX_SUBSTEPS"]
+
+# omega h per sub-step for a held stiffness on a wheel (the one-corner rule's 0.3 is too coarse
+# here: a 100 kN/m bump stop on the F4's rear wheel at 500 Hz, one sub-step, was fitted 5 % soft
+# with a held-out residual 6 times the noise's; at 0.02 (8 sub-steps) 0.2 % and 5 % above it).
+CAR_STIFFNESS_STEP = 0.02
+# At most this many sub-steps: an effect's max_slope is its bound over any travel (a cubic
+# spring's at 50 mm, 60 sub-steps at 500 Hz for a fit's trial value), not over a record's.
+CAR_MAX_SUBSTEPS = 16
 
 @dataclass(frozen=True)
 class CarEffect:
@@ -132,7 +142,11 @@ def car_with_effects(config: VehicleConfig, effects: Sequence[CarEffect]) -> tup
 
 
 class CarEffectSimulator:
-    """The loader-driven car with effects at its corners, at ``dt_s``: ``run(road, loaders)``, from the zero."""
+    """The loader-driven car with effects at its corners, at ``dt_s``: ``run(road, loaders)``, from the zero.
+
+    The car is the linear car (``DiscreteCar``'s, the plant node's default): the parts a car
+    file switches on in ``nonlinear`` (its own damper curves, bump stops, lift-off) are for
+    ``NonlinearCar`` and are not in it."""
 
     def __init__(self, config: VehicleConfig, effects: Sequence[CarEffect], dt_s: float, *,
                  substeps: int | None = None) -> None:
@@ -141,9 +155,10 @@ class CarEffectSimulator:
         self.config, self.dt_s = config, float(dt_s)
         self.sysc, self.nonlinear = car_with_effects(config, effects)
         self.labels = tuple(self.sysc.output_labels)
-        self.substeps = int(substeps) if substeps else max(
+        self.substeps = int(substeps) if substeps else min(CAR_MAX_SUBSTEPS, max(
             [substeps_for_mass(float(config.unsprung_mass_kg[_corner_index(config, ce.corner)]),
-                               [(ce.effect, ce.params)], self.dt_s) for ce in self.nonlinear] or [1])
+                               [(ce.effect, ce.params)], self.dt_s, stiffness_step=CAR_STIFFNESS_STEP)
+             for ce in self.nonlinear] or [1]))
         if self.substeps < 1:
             raise ParameterError(f"substeps = {substeps!r}: must be >= 1")
         self._n_drive = 2 * config.n_corners + len(config.loader_names)
@@ -176,51 +191,119 @@ class CarEffectSimulator:
         ``start``: ``"rest"`` at the zero; ``"static"`` at the linear car's equilibrium under the
         first sample's inputs (a record that begins with the loaders already pushing: the car
         has sagged under them before it); the nonlinear effects' forces there are not in it."""
+        u, x0 = self._prepare(road_m, loader_force_N, start)
+        if not self.nonlinear:
+            nd = self._n_drive
+            y = ModalSimulator(self._ad, self._bd[:, :nd], self.sysc.C, np.asarray(self.sysc.D)[:, :nd]).run(u, x0)
+            return CarSimResult(np.ascontiguousarray(y), self.labels, np.zeros((len(u), 0)), 1)
+        corners = {ce.corner for ce in self.nonlinear}
+        forces = (self._one_corner_forces(u, x0, corners.pop(), [[dict(ce.params) for ce in self.nonlinear]])[0]
+                  if len(corners) == 1 else self._held_forces(u, x0))          # (N * ns, 5 * n_corners)
+        return self._result(u, x0, forces)
+
+    def run_variants(self, road_m: ArrayLike, loader_force_N: ArrayLike | None,
+                     variants: Sequence[Sequence[Mapping[str, float]]], *, start: str = "rest") -> list[CarSimResult]:
+        """The car with the same nonlinear effects under other parameters (per variant, one
+        mapping per effect in ``nonlinear`` order; all at one corner), stepped together by the
+        one-corner kernel's batch: a finite-difference Jacobian costs about one run. The
+        sub-steps are this simulator's, whatever a variant's own rule would ask."""
+        corners = {ce.corner for ce in self.nonlinear}
+        if len(corners) != 1 or any(len(v) != len(self.nonlinear) for v in variants):
+            raise PhysicsError("run_variants: nonlinear effects at one corner, one parameter mapping each per variant")
+        u, x0 = self._prepare(road_m, loader_force_N, start)
+        validated = [[ce.effect.validate(p, f"effects.{ce.corner}") for ce, p in zip(self.nonlinear, v)] for v in variants]
+        return [self._result(u, x0, f) for f in self._one_corner_forces(u, x0, corners.pop(), validated)]
+
+    def _prepare(self, road_m: ArrayLike, loader_force_N: ArrayLike | None,
+                 start: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         u = self._inputs(road_m, loader_force_N)
         nd = self._n_drive
-        c, d = np.asarray(self.sysc.C), np.asarray(self.sysc.D)
         if start not in ("rest", "static"):
             raise ParameterError(f"start = {start!r}: must be 'rest' or 'static'")
         if start == "static":   # at rest before the record: no post velocity at its first sample
             u[0, nd - self.config.n_corners:] = 0.0
         x0 = (np.linalg.solve(np.asarray(self.sysc.A), -np.asarray(self.sysc.B)[:, :nd] @ u[0])
               if start == "static" else np.zeros(self._ad.shape[0]))
-        if not self.nonlinear:
-            y = ModalSimulator(self._ad, self._bd[:, :nd], c, d[:, :nd]).run(u, x0)
-            return CarSimResult(np.ascontiguousarray(y), self.labels, np.zeros((len(u), 0)), 1)
-        forces = self._held_forces(u, x0)                   # (N * ns, 5 * n_corners)
+        return u, x0
+
+    def _result(self, u: NDArray[np.float64], x0: NDArray[np.float64], forces: NDArray[np.float64]) -> CarSimResult:
         ns = self.substeps
         u_all = np.hstack([np.repeat(u, ns, axis=0), forces])
-        y = ModalSimulator(self._ad, self._bd, c, d).run(u_all, x0)[::ns]
+        y = ModalSimulator(self._ad, self._bd, self.sysc.C, self.sysc.D).run(u_all, x0)[::ns]
         main = [self._main_column(ce) for ce in self.nonlinear]
         return CarSimResult(np.ascontiguousarray(y), self.labels, forces[::ns][:, main], ns)
 
     def _main_column(self, ce: CarEffect) -> int:
         return self.config.corner_names.index(ce.corner) * len(FORCE_FIELDS) + FORCE_FIELDS.index(ce.effect.acts_on[0])
 
+    def _one_corner_forces(self, u: NDArray[np.float64], x0: NDArray[np.float64], corner: str,
+                           variants: Sequence[Sequence[Mapping[str, float]]]) -> list[NDArray[np.float64]]:
+        """``_held_forces`` (per variant) for effects that all sit at one corner, by the one-corner simulator's
+        kernel (``stepping.held_forces``: quiet stretches skipped, the same held-force scheme):
+        in coordinates whose first four are that corner's signals, the road's response modal."""
+        from scipy.linalg import null_space
+
+        ns, nd, cfg = self.substeps, self._n_drive, self.config
+        labels, inputs = list(self.labels), list(self.sysc.input_labels)
+        rows = np.asarray(self.sysc.C)[[labels.index(f"{s}[{corner}]") for s in CORNER_SIGNALS]]
+        t = np.vstack([rows, null_space(rows).T])             # x' = T x: x'[:4] the corner's signals
+        base_col = cfg.corner_names.index(corner) * len(FORCE_FIELDS)
+        fields = sorted({FORCE_FIELDS.index(f) for ce in self.nonlinear for f in ce.effect.acts_on})
+        bf = self._bd[:, nd:][:, [base_col + f for f in fields]]
+        k = len(variants)
+        step = np.repeat(np.hstack([t @ self._ad @ np.linalg.inv(t), t @ bf])[None], k, axis=0)
+        u_sub = np.repeat(u, ns, axis=0)
+        base = ModalSimulator(self._ad, self._bd[:, :nd], rows, np.zeros((4, nd))).run(u_sub, x0)
+        road = u_sub[:, inputs.index(f"road_m[{corner}]")]
+        rvel = u_sub[:, inputs.index(f"road_vel_mps[{corner}]")]
+        effects = [[(ce.effect, dict(p)) for ce, p in zip(self.nonlinear, v)] for v in variants]
+        held, _ = held_forces(effects, step, step, np.repeat(np.asarray(base)[None], k, axis=0), road, rvel, fields)
+        if not np.all(np.isfinite(held)):
+            raise PhysicsError("the effects' forces diverged (a NaN or inf): the car with these effects is unstable")
+        out = []
+        for i in range(k):
+            forces = np.zeros((len(u_sub), len(FORCE_FIELDS) * cfg.n_corners))
+            forces[:, [base_col + f for f in fields]] = held[i]
+            out.append(forces)
+        return out
+
     def _held_forces(self, u: NDArray[np.float64], x0: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The nonlinear forces of every sub-step: x(k+1) = Ad x(k) + Bu u(k) + Bf f(x(k), u(k))."""
+        """The nonlinear forces of every sub-step: x(k+1) = Ad x(k) + Bu u(k) + Bf f(x(k), u(k)).
+
+        Only the force columns the effects use are stepped; the effects see numpy scalars (an
+        overflowing force is inf with a warning, as on arrays, then refused below)."""
         ns, nd, cfg = self.substeps, self._n_drive, self.config
         labels, inputs = list(self.labels), list(self.sysc.input_labels)
         c = np.asarray(self.sysc.C)
-        drive = np.repeat(u, ns, axis=0) @ self._bd[:, :nd].T
-        bf = self._bd[:, nd:]
+        u_sub = np.repeat(u, ns, axis=0)
+        drive = u_sub @ self._bd[:, :nd].T
+        used: list[int] = []
         plan = []
         for ce in self.nonlinear:
-            rows = c[[labels.index(f"{s}[{ce.corner}]") for s in CORNER_SIGNALS]]
-            road_i = inputs.index(f"road_m[{ce.corner}]"), inputs.index(f"road_vel_mps[{ce.corner}]")
             base = cfg.corner_names.index(ce.corner) * len(FORCE_FIELDS)
-            plan.append((ce.effect, dict(ce.params), rows, road_i, base))
-        u_sub = np.repeat(u, ns, axis=0)
-        forces = np.zeros((len(drive), len(FORCE_FIELDS) * cfg.n_corners))
-        x = x0.copy()
+            slots = []
+            for field_name in ce.effect.acts_on:
+                col = base + FORCE_FIELDS.index(field_name)
+                if col not in used:
+                    used.append(col)
+                slots.append((FORCE_FIELDS.index(field_name), used.index(col)))
+            road_i = inputs.index(f"road_m[{ce.corner}]"), inputs.index(f"road_vel_mps[{ce.corner}]")
+            plan.append((ce.effect, dict(ce.params), road_i, slots))
+        rows = np.vstack([c[[labels.index(f"{s}[{ce.corner}]") for s in CORNER_SIGNALS]] for ce in self.nonlinear])
+        bf = self._bd[:, nd:][:, used]
+        held = np.zeros((len(drive), len(used)))
+        ad, x, f64 = self._ad, x0.copy(), np.float64
         for k in range(len(drive)):
-            f = forces[k]
-            for effect, p, rows, (ri, vi), base in plan:
-                sd, ud, sv, uv = (rows @ x).tolist()
-                out = effect.force(Signals(sd, ud, sv, uv, u_sub[k, ri], u_sub[k, vi]), p)
-                f[base:base + len(FORCE_FIELDS)] += np.asarray(out, float)
-            x = self._ad @ x + drive[k] + bf @ f
-        if not np.all(np.isfinite(forces)):
+            sig = (rows @ x).tolist()
+            f = held[k]
+            for e, (effect, p, (ri, vi), slots) in enumerate(plan):
+                sd, ud, sv, uv = sig[4 * e:4 * e + 4]
+                out = effect.force(Signals(f64(sd), f64(ud), f64(sv), f64(uv), u_sub[k, ri], u_sub[k, vi]), p)
+                for field_i, slot in slots:
+                    f[slot] += out[field_i]
+            x = ad @ x + drive[k] + bf @ f
+        if not np.all(np.isfinite(held)):
             raise PhysicsError("the effects' forces diverged (a NaN or inf): the car with these effects is unstable")
+        forces = np.zeros((len(drive), len(FORCE_FIELDS) * cfg.n_corners))
+        forces[:, used] = held
         return forces

@@ -57,13 +57,15 @@ def _substeps_for(rig: RigParams, effects: EffectSet, dt_s: float) -> int:
     return substeps_for_mass(rig.quarter_car.unsprung_mass_kg, effects.nonlinear(), dt_s)
 
 
-def substeps_for_mass(mu: float, nonlinear: Sequence[tuple[Effect, Mapping[str, float]]], dt_s: float) -> int:
+def substeps_for_mass(mu: float, nonlinear: Sequence[tuple[Effect, Mapping[str, float]]], dt_s: float, *,
+                      stiffness_step: float = STIFFNESS_STEP, damping_step: float = DAMPING_STEP) -> int:
     """Sub-steps per step for nonlinear effects held on a wheel of mass ``mu`` [kg] (the
-    limits above, from each effect's ``max_slope``); at most 64."""
+    limits above unless given, from each effect's ``max_slope``); at most 64."""
     need = 1
     for effect, p in nonlinear:
         k, c = effect.max_slope(p)
-        need = max(need, math.ceil(dt_s * math.sqrt(max(k, 0.0) / mu) / STIFFNESS_STEP), math.ceil(dt_s * c / mu / DAMPING_STEP))
+        need = max(need, math.ceil(dt_s * math.sqrt(max(k, 0.0) / mu) / stiffness_step),
+                   math.ceil(dt_s * c / mu / damping_step))
     return int(min(need, 64))
 
 

@@ -1,0 +1,49 @@
+"""``discrepancy RECORD.csv --car car.yaml``: a 7-post record through the whole-car pass, as an
+engineer runs it (in process: the command's ``main``), and what it refuses."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from aero_rig_nodes.analysis.measured_car import validate_car, write_car_csv
+from aero_rig_nodes.cli.discrepancy import main
+from aero_rig_nodes.physics.vehicle import CarParams
+from aero_rig_nodes.physics.vehicle.params import config_path
+
+from support.f4_truth import f4_record
+
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(300)]
+CAR = config_path("f4_single_seater.yaml")
+
+
+def test_a_seven_post_csv_gives_the_effect_its_corner_and_each_channel_before_and_after(tmp_path, capsys):
+    t, channels = f4_record(CarParams.from_yaml(CAR), seconds=4.0, wheel_rate_change=(3, -5000.0))   # RR softer
+    path = tmp_path / "seven_post.csv"
+    write_car_csv(validate_car(t, channels, "lab"), path)
+    out_json = tmp_path / "out.json"
+    assert main([str(path), "--car", str(CAR), "--json", str(out_json), "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("**effect found**: spring_error at RR (delta_Npm = -")
+    data = json.loads(out_json.read_text())
+    assert data["effect"]["corner"] == "RR" and data["effect"]["params"]["delta_Npm"] == pytest.approx(-5000, rel=0.03)
+    rows = {r["channel"]: r for r in data["channels"]}
+    assert len(rows) == 18 and "| damper_rr_m | m |" in text
+    for r in rows.values():                       # after: at the noise on every channel, and below before
+        assert r["after_rms"] < 1.3 * r["noise"] and r["after_rms"] < r["before_rms"], r
+
+
+@pytest.mark.parametrize("extra, says", [(["--params-out", "x.yaml"], "--params-out: not options of the whole-car pass"),
+                                         (["--zero-unknown", "damper_fl_m"], "--zero-unknown: not options")])
+def test_an_option_the_whole_car_pass_would_ignore_is_refused(tmp_path, capsys, extra, says):
+    assert main([str(tmp_path / "none.csv"), "--car", str(CAR), *extra]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and says in err[0]
+
+
+def test_a_one_corner_csv_is_refused_by_name(tmp_path, capsys):
+    path = tmp_path / "one_corner.csv"
+    path.write_text("time_s,road_m,sprung_m,unsprung_m\n0,0,0,0\n0.001,0,0,0\n0.002,0,0,0\n")
+    assert main([str(path), "--car", str(CAR)]) == 2
+    err = capsys.readouterr().err
+    assert "unknown column(s) road_m, sprung_m, unsprung_m" in err and err.count("\n") == 1
