@@ -26,7 +26,7 @@ def test_a_seven_post_csv_gives_the_effect_its_corner_and_each_channel_before_an
     text = capsys.readouterr().out
     assert text.startswith("**effect found**: spring_error at RR (delta_Npm = -")
     data = json.loads(out_json.read_text())
-    assert data["effect"]["corner"] == "RR" and data["effect"]["params"]["delta_Npm"] == pytest.approx(-5000, rel=0.03)
+    assert data["effect"]["where"] == "RR" and data["effect"]["params"]["delta_Npm"] == pytest.approx(-5000, rel=0.03)
     rows = {r["channel"]: r for r in data["channels"]}
     assert len(rows) == 18 and "| damper_rr_m | m |" in text
     for r in rows.values():                       # after: at the noise on every channel, and below before

@@ -7,7 +7,8 @@ significant effect (no candidate passes the screen's threshold); a spring 4 kN/m
 the front right is a spring error at the front right, fitted within 2 %, the residual left
 at the noise; a bump stop at the rear left (3 mm gap, 100 kN/m) is a bump stop at the rear
 left, its gap within 5 % and its rate within 10 %, not the progressive spring that also
-screens well there.
+screens well there; a damper potentiometer reading 5 % high and a ride-height laser 0.3 mm
+off are sensor faults on those channels, no physics named.
 """
 from __future__ import annotations
 
@@ -27,9 +28,13 @@ CONFIG = VehicleConfig.from_car_params(PARAMS)
 
 
 @functools.lru_cache(maxsize=None)
-def finding(**truth):
+def finding(sensor: tuple[str, str, float] | None = None, **truth):
+    """The first pass on an F4 record; ``sensor``: (channel, "gain" | "offset", value) misread."""
     t, channels = f4_record(PARAMS, **truth)
-    return find_car_effect(validate_car(t, channels, f"f4 truth {truth}"), CONFIG)
+    if sensor is not None:
+        name, kind, value = sensor
+        channels[name] = channels[name] * (1.0 + value) if kind == "gain" else channels[name] + value
+    return find_car_effect(validate_car(t, channels, f"f4 truth {truth} {sensor}"), CONFIG)
 
 
 def test_a_nominal_record_is_no_significant_effect():
@@ -54,4 +59,15 @@ def test_a_bump_stop_at_one_corner_is_a_bump_stop_at_that_corner():
     assert f.best.params["stiffness_Npm"] == pytest.approx(100000.0, rel=0.10)
     assert not f.indistinguishable
     assert f.best.j_hold < 0.05 * f.j0_hold                   # the residual the stop made, 95 % gone
-    assert {c.corner for c in f.screened[:3]} == {"RL"}       # the screen already points at the corner
+    assert {c.where for c in f.screened[:3]} == {"RL"}       # the screen already points at the corner
+
+
+@pytest.mark.parametrize("sensor, fault, param", [
+    (("damper_fr_m", "gain", 0.05), "sensor_gain", "gain_error"),
+    (("front_ride_height_m", "offset", 3e-4), "sensor_offset", "offset"),
+])
+def test_a_misreading_sensor_is_a_sensor_fault_on_its_channel_not_physics(sensor, fault, param):
+    f = finding(sensor)
+    assert f.status == "sensor fault" and f.best.label == f"{fault}[{sensor[0]}]", (f.best, f.screened[:3])
+    assert f.best.params[param] == pytest.approx(sensor[2], rel=0.05)
+    assert not f.indistinguishable

@@ -27,7 +27,7 @@ from aero_rig_nodes.physics.errors import PhysicsError
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
 from ..measured import MeasuredRecord
-from .car_screen import CarCandidate, CarResidual, screen_car
+from .car_screen import SENSOR_FAULTS, CarCandidate, CarResidual, screen_car
 
 __all__ = ["RefinedCandidate", "CarFinding", "refine_car", "find_car_effect", "REFINE_SHARE", "MAX_REFINED"]
 
@@ -37,21 +37,21 @@ REFINE_SHARE, MAX_REFINED, MAX_EVALUATIONS = 0.3, 4, 40
 @dataclass(frozen=True)
 class RefinedCandidate:
     effect: str
-    corner: str
+    where: str                                   # the corner (a sensor fault: the channel)
     params: Mapping[str, float]
     j_fit: float
     j_hold: float
 
     @property
     def label(self) -> str:
-        return f"{self.effect}[{self.corner}]"
+        return f"{self.effect}[{self.where}]"
 
 
 @dataclass(frozen=True)
 class CarFinding:
     """The verdict of the first whole-car pass: the effect and corner that hold, or none."""
 
-    status: str                                  # "no significant effect" | "effect found"
+    status: str                                  # "no significant effect" | "effect found" | "sensor fault"
     best: RefinedCandidate | None
     indistinguishable: tuple[RefinedCandidate, ...]
     j0_hold: float
@@ -114,13 +114,18 @@ def refine_car(res: CarResidual, cand: CarCandidate) -> RefinedCandidate:
     hi = np.array([bounds[p.name][1] for p in free])
     start = {**effect.defaults(), **cand.params}
     x0 = np.clip([start[p.name] for p in free], lo, hi)
-    fit = _Fit(res, effect, cand.corner, free, {k: v for k, v in start.items() if k not in {p.name for p in free}})
+    fit = _Fit(res, effect, cand.where, free, {k: v for k, v in start.items() if k not in {p.name for p in free}})
     jac = (lambda x: fit.jacobian(x, lo, hi)) if fit.batched else "2-point"
     sol = optimize.least_squares(lambda x: fit.residual(x)[fit.fit_rows], x0, jac=jac, bounds=(lo, hi),
                                  x_scale=np.array([p.scale for p in free]), max_nfev=MAX_EVALUATIONS)
     w = fit.residual(sol.x).reshape(res.w0.shape)
-    return RefinedCandidate(cand.effect, cand.corner, fit.params(sol.x), float(np.sum(w[res.fit] ** 2)),
+    return RefinedCandidate(cand.effect, cand.where, fit.params(sol.x), float(np.sum(w[res.fit] ** 2)),
                             float(np.sum(w[res.hold] ** 2)))
+
+
+def _as_refined(cand: CarCandidate, j0_fit: float, j0_hold: float) -> RefinedCandidate:
+    """A sensor fault: the screen's fit is the exact one (linear in its one parameter)."""
+    return RefinedCandidate(cand.effect, cand.where, dict(cand.params), j0_fit - cand.gain_fit, j0_hold - cand.gain_hold)
 
 
 def _to_refine(screened: Sequence[CarCandidate]) -> list[CarCandidate]:
@@ -136,10 +141,13 @@ def find_car_effect(record: MeasuredRecord, config: VehicleConfig) -> CarFinding
     res = CarResidual(record, config)
     screened = tuple(screen_car(record, config, residual=res))
     j0_hold = float(np.sum(res.w0[res.hold] ** 2))
-    refined = sorted((refine_car(res, c) for c in _to_refine(screened)), key=lambda r: r.j_hold)
+    j0_fit = float(np.sum(res.w0[res.fit] ** 2))
+    refined = sorted((_as_refined(c, j0_fit, j0_hold) if c.is_sensor else refine_car(res, c)
+                      for c in _to_refine(screened)), key=lambda r: r.j_hold)
     if not refined:
         return CarFinding("no significant effect", None, (), j0_hold, screened)
     best = refined[0]
     spread = indistinguishable(int(res.hold.sum()) * res.w0.shape[1])
     twins = tuple(r for r in refined[1:] if r.j_hold - best.j_hold < spread)
-    return CarFinding("effect found", best, twins, j0_hold, screened)
+    status = "sensor fault" if best.effect in SENSOR_FAULTS else "effect found"
+    return CarFinding(status, best, twins, j0_hold, screened)

@@ -19,7 +19,7 @@ from ..measured import MeasuredRecord
 from ..measured_car import UNITS
 from .car import predict_car
 from .car_refine import CarFinding
-from .car_screen import FIT_FRACTION
+from .car_screen import FIT_FRACTION, SENSOR_FAULTS, sensor_model
 from .residual import noise_sigma
 
 __all__ = ["car_report", "car_summary_text"]
@@ -34,21 +34,26 @@ def car_report(record: MeasuredRecord, config: VehicleConfig, finding: CarFindin
     """The finding and the per-channel table (JSON-ready)."""
     before = predict_car(record, config)
     rows_before = _held_out_rms(record, before)
-    effects = [] if finding.best is None else [CarEffect(REGISTRY[finding.best.effect], finding.best.corner,
-                                                         dict(finding.best.params))]
-    rows_after = _held_out_rms(record, predict_car(record, config, effects)) if effects else rows_before
+    best = finding.best
+    if best is None:
+        after = before
+    elif best.effect in SENSOR_FAULTS:       # the car is right; one channel reads it wrong
+        after = dict(before)
+        after[best.where] = sensor_model(best.effect, next(iter(best.params.values())), before[best.where])
+    else:
+        after = predict_car(record, config, [CarEffect(REGISTRY[best.effect], best.where, dict(best.params))])
+    rows_after = _held_out_rms(record, after)
     channels = []
     for ch, model in before.items():
         sigma = noise_sigma(record[ch] - model, record.rate_hz)
         channels.append({"channel": ch, "unit": UNITS[ch], "noise": sigma, "before_rms": rows_before[ch],
                          "after_rms": rows_after[ch]})
-    best = finding.best
     return {
         "source": record.source, "status": finding.status,
-        "effect": None if best is None else {"name": best.effect, "corner": best.corner, "params": dict(best.params)},
-        "indistinguishable": [{"name": t.effect, "corner": t.corner, "params": dict(t.params)}
+        "effect": None if best is None else {"name": best.effect, "where": best.where, "params": dict(best.params)},
+        "indistinguishable": [{"name": t.effect, "where": t.where, "params": dict(t.params)}
                               for t in finding.indistinguishable],
-        "screened": [{"name": c.effect, "corner": c.corner, "gain_hold": c.gain_hold, "significant": c.significant}
+        "screened": [{"name": c.effect, "where": c.where, "gain_hold": c.gain_hold, "significant": c.significant}
                      for c in finding.screened[:5]],
         "channels": channels,
         "model": {"car": config.name, "linear": True, "not_modelled": list(config.nonlinear)},
@@ -62,9 +67,9 @@ def car_summary_text(report: dict[str, Any]) -> str:
         lines = [f"**{report['status']}** in {report['source']}"]
     else:
         params = ", ".join(f"{k} = {v:.6g}" for k, v in effect["params"].items())
-        lines = [f"**{report['status']}**: {effect['name']} at {effect['corner']} ({params}) in {report['source']}"]
+        lines = [f"**{report['status']}**: {effect['name']} at {effect['where']} ({params}) in {report['source']}"]
         for twin in report["indistinguishable"]:
-            lines.append(f"- indistinguishable in this record: {twin['name']} at {twin['corner']}")
+            lines.append(f"- indistinguishable in this record: {twin['name']} at {twin['where']}")
     left_out = report["model"]["not_modelled"]
     if left_out:
         lines.append(f"- the nominal is the linear car: the file's nonlinear parts ({', '.join(left_out)}) "

@@ -18,7 +18,11 @@ Stated choices:
 * a regressor's response starts at its own equilibrium under its first value (the car was
   at rest under it before the record, as ``predict_car`` starts the car);
 * left out on the car: aero effects (the loaders' measured forces are all the aero there is)
-  and the rig's guide friction (a 7-post car rides on its tyres, not on guides).
+  and the rig's guide friction (a 7-post car rides on its tyres, not on guides);
+* sensor faults are candidates too (``SENSOR_FAULTS``): a channel's gain error (measured =
+  (1 + g) x the truth, regressor the model's channel) or offset (regressor 1), in that
+  channel alone; physics moves several channels at once, a sensor one, which is how the
+  screen tells them apart. Their least-squares fit is exact (linear in the parameter).
 """
 from __future__ import annotations
 
@@ -38,10 +42,11 @@ from ..measured_car import car_inputs, model_outputs
 from .residual import noise_sigma
 from .screen import force_matrix, screen_points
 
-__all__ = ["CarCandidate", "CarResidual", "screen_car", "min_gain", "FIT_FRACTION", "NOT_ON_THE_CAR"]
+__all__ = ["CarCandidate", "CarResidual", "SENSOR_FAULTS", "screen_car", "sensor_model", "min_gain", "FIT_FRACTION", "NOT_ON_THE_CAR"]
 
 FIT_FRACTION = 0.7
 NOT_ON_THE_CAR = ("guide_friction",)
+SENSOR_FAULTS = {"sensor_gain": "gain_error", "sensor_offset": "offset"}   # kind -> its parameter
 
 
 @dataclass(frozen=True)
@@ -49,15 +54,19 @@ class CarCandidate:
     """One effect at one corner: its screened parameters and its gains (weighted SSE drops)."""
 
     effect: str
-    corner: str
+    where: str                                   # the corner (a sensor fault: the channel)
     params: Mapping[str, float]
     gain_fit: float
     gain_hold: float
     significant: bool
 
     @property
+    def is_sensor(self) -> bool:
+        return self.effect in SENSOR_FAULTS
+
+    @property
     def label(self) -> str:
-        return f"{self.effect}[{self.corner}]"
+        return f"{self.effect}[{self.where}]"
 
 
 def min_gain(n_hold_values: int) -> float:
@@ -75,6 +84,7 @@ class CarResidual:
         self.sim = CarEffectSimulator(config, [], self.dt)
         self.out = self.sim.run(self.road, self.loads, start="static")
         labels = list(self.out.labels)
+        self.channels = list(channels)
         self.rows = [labels.index(label) for label in channels.values()]
         residual = np.column_stack([record[ch] - self.out[label] for ch, label in channels.items()])
         self.sigma = np.array([noise_sigma(residual[:, j], record.rate_hz) for j in range(residual.shape[1])])
@@ -129,6 +139,26 @@ def _screen_one(res: CarResidual, effect: Effect, corner: str) -> CarCandidate |
                         gain_hold >= min_gain(int(res.hold.sum()) * res.w0.shape[1]))
 
 
+def sensor_model(kind: str, value: float, model: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A channel as a faulty sensor reads it: ``model`` with a gain error or an offset."""
+    return model * (1.0 + value) if kind == "sensor_gain" else model + value
+
+
+def _screen_sensors(res: CarResidual) -> list[CarCandidate]:
+    """Every channel's gain error and offset, each fitted alone on that channel (exact)."""
+    rows = []
+    n_hold = int(res.hold.sum()) * res.w0.shape[1]
+    for j, channel in enumerate(res.channels):
+        w, sigma = res.w0[:, j], res.sigma[j]
+        for kind, name in SENSOR_FAULTS.items():
+            reg = (res.out.outputs[:, res.rows[j]] if kind == "sensor_gain" else np.ones(len(w))) / sigma
+            theta = float(reg[res.fit] @ w[res.fit] / (reg[res.fit] @ reg[res.fit]))
+            gain = lambda m: float(np.sum(w[m] ** 2) - np.sum((w[m] - theta * reg[m]) ** 2))  # noqa: E731
+            rows.append(CarCandidate(kind, channel, {name: theta}, gain(res.fit), gain(res.hold),
+                                     gain(res.hold) >= min_gain(n_hold)))
+    return rows
+
+
 def screen_car(record: MeasuredRecord, config: VehicleConfig, *,
                residual: "CarResidual | None" = None) -> list[CarCandidate]:
     """Every library effect that can sit on the car, at every corner, ranked by held-out gain
@@ -142,4 +172,4 @@ def screen_car(record: MeasuredRecord, config: VehicleConfig, *,
             row = _screen_one(res, effect, corner)
             if row is not None:
                 rows.append(row)
-    return sorted(rows, key=lambda r: -r.gain_hold)
+    return sorted(rows + _screen_sensors(res), key=lambda r: -r.gain_hold)
