@@ -127,3 +127,20 @@ def test_variants_stepped_together_are_each_what_a_run_alone_gives():
         size = np.max(np.abs(alone.outputs - nominal.outputs), axis=0)
         assert np.all(np.abs(batch.outputs - alone.outputs) <= 1e-12 * size + 1e-15), p
         assert size[alone.labels.index("suspension_compression_m[RR]")] > 1e-4, "the stop never engaged"
+
+
+def test_a_car_term_is_the_car_changed_and_a_bad_one_is_refused_by_name():
+    from aero_rig_nodes.physics.effects.car_terms import apply_car_term
+    from aero_rig_nodes.physics.vehicle.mechanics import mass_matrix, stiffness_matrix
+
+    cfg = VehicleConfig.from_car_params(CarParams.named("f4_single_seater"))
+    stiffer = apply_car_term(cfg, "anti_roll_bar_error", "rear", 5000.0)
+    dk = stiffness_matrix(stiffer) - stiffness_matrix(cfg)
+    d = np.zeros(cfg.n_dof)                       # wheel-travel difference RL - RR
+    d[:cfg.n_body] = -(cfg.corner_rows[2] - cfg.corner_rows[3])
+    d[cfg.n_body + 2], d[cfg.n_body + 3] = 1.0, -1.0
+    assert np.allclose(dk, 5000.0 * np.outer(d, d), atol=1e-6)   # a bar: k (s_L - s_R)^2 / 2 of energy
+    heavier = apply_car_term(cfg, "body_mass_error", "body", 12.0)
+    assert mass_matrix(heavier)[0, 0] - mass_matrix(cfg)[0, 0] == pytest.approx(12.0)
+    with pytest.raises(ParameterError, match=r"anti_roll_bar_error\[front\].delta_Npm = -10000000.0: outside"):
+        apply_car_term(cfg, "anti_roll_bar_error", "front", -1e7)

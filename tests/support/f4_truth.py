@@ -22,9 +22,12 @@ CORNERS = ("fl", "fr", "rl", "rr")
 
 class F4Equations:
     def __init__(self, p: CarParams, dt_s: float, bump: tuple[int, float, float] = (0, 1.0, 0.0), *,
-                 wheel_rate_change: tuple[int, float] = (0, 0.0)) -> None:
+                 wheel_rate_change: tuple[int, float] = (0, 0.0), bar_rate_change: tuple[int, float] = (0, 0.0),
+                 mass_change_kg: float = 0.0) -> None:
         """``bump``: (corner, gap m, rate N/m) of a bump stop; ``wheel_rate_change``: (corner, N/m)
-        added to that corner's wheel rate (a spring the nominal does not know)."""
+        added to that corner's wheel rate (a spring the nominal does not know); ``bar_rate_change``:
+        (axle 0 front / 1 rear, N/m of wheel-travel difference) added to that bar; ``mass_change_kg``
+        added to the sprung mass at the CG."""
         ch, fa, ra = p.chassis, p.front_axle, p.rear_axle
         a, b = ch.cg_to_front_axle_m, ch.cg_to_rear_axle_m
         axles = [fa, fa, ra, ra]
@@ -45,6 +48,9 @@ class F4Equations:
         self.loader_y = np.array([ld.front_y_m, -ld.front_y_m, 0.0])
         self.bump = bump                     # (corner, gap m, rate N/m)
         self.k[wheel_rate_change[0]] += wheel_rate_change[1]
+        axle, dk_bar = bar_rate_change
+        self.bar[axle] = (self.bar[axle][0], self.bar[axle][1], self.bar[axle][2] + dk_bar)
+        self.m += mass_change_kg
 
     def heights(self, body, x, y):
         return body[0] - x * body[1] + y * body[2]

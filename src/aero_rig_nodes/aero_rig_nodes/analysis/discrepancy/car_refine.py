@@ -23,11 +23,12 @@ from scipy import optimize
 
 from aero_rig_nodes.physics.effects import REGISTRY
 from aero_rig_nodes.physics.effects.on_car import CarEffect, CarEffectSimulator
-from aero_rig_nodes.physics.errors import PhysicsError
+from aero_rig_nodes.physics.effects.car_terms import CAR_TERMS
+from aero_rig_nodes.physics.errors import ParameterError, PhysicsError
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
 from ..measured import MeasuredRecord
-from .car_screen import SENSOR_FAULTS, CarCandidate, CarResidual, screen_car
+from .car_screen import SENSOR_FAULTS, CarCandidate, CarResidual, screen_car, term_response
 
 __all__ = ["RefinedCandidate", "CarFinding", "refine_car", "find_car_effect", "REFINE_SHARE", "MAX_REFINED"]
 
@@ -123,6 +124,30 @@ def refine_car(res: CarResidual, cand: CarCandidate) -> RefinedCandidate:
                             float(np.sum(w[res.hold] ** 2)))
 
 
+def refine_car_term(res: CarResidual, cand: CarCandidate) -> RefinedCandidate:
+    """A car term fitted by output error on the exactly changed car (one parameter)."""
+    term = CAR_TERMS[cand.effect]
+
+    def weighted(x: np.ndarray) -> np.ndarray:
+        try:
+            return (res.w0 - term_response(res, term.name, cand.where, float(x[0]))).ravel()
+        except ParameterError:
+            return np.full(res.w0.size, 1e6)          # a car the change makes unphysical
+    fit_rows = np.repeat(res.fit, res.w0.shape[1])
+    x0 = np.clip([cand.params[term.parameter]], term.lower, term.upper)
+    sol = optimize.least_squares(lambda x: weighted(x)[fit_rows], x0, bounds=([term.lower], [term.upper]),
+                                 x_scale=[term.scale], max_nfev=MAX_EVALUATIONS)
+    w = weighted(sol.x).reshape(res.w0.shape)
+    return RefinedCandidate(cand.effect, cand.where, {term.parameter: float(sol.x[0])},
+                            float(np.sum(w[res.fit] ** 2)), float(np.sum(w[res.hold] ** 2)))
+
+
+def _refined(res: CarResidual, cand: CarCandidate, j0_fit: float, j0_hold: float) -> RefinedCandidate:
+    if cand.is_sensor:
+        return _as_refined(cand, j0_fit, j0_hold)
+    return refine_car_term(res, cand) if cand.is_car_term else refine_car(res, cand)
+
+
 def _as_refined(cand: CarCandidate, j0_fit: float, j0_hold: float) -> RefinedCandidate:
     """A sensor fault: the screen's fit is the exact one (linear in its one parameter)."""
     return RefinedCandidate(cand.effect, cand.where, dict(cand.params), j0_fit - cand.gain_fit, j0_hold - cand.gain_hold)
@@ -142,8 +167,7 @@ def find_car_effect(record: MeasuredRecord, config: VehicleConfig) -> CarFinding
     screened = tuple(screen_car(record, config, residual=res))
     j0_hold = float(np.sum(res.w0[res.hold] ** 2))
     j0_fit = float(np.sum(res.w0[res.fit] ** 2))
-    refined = sorted((_as_refined(c, j0_fit, j0_hold) if c.is_sensor else refine_car(res, c)
-                      for c in _to_refine(screened)), key=lambda r: r.j_hold)
+    refined = sorted((_refined(res, c, j0_fit, j0_hold) for c in _to_refine(screened)), key=lambda r: r.j_hold)
     if not refined:
         return CarFinding("no significant effect", None, (), j0_hold, screened)
     best = refined[0]

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from aero_rig_nodes.physics.effects import REGISTRY
+from aero_rig_nodes.physics.effects.car_terms import CAR_TERMS, apply_car_term
 from aero_rig_nodes.physics.effects.on_car import CarEffect
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
@@ -40,6 +41,8 @@ def car_report(record: MeasuredRecord, config: VehicleConfig, finding: CarFindin
     elif best.effect in SENSOR_FAULTS:       # the car is right; one channel reads it wrong
         after = dict(before)
         after[best.where] = sensor_model(best.effect, next(iter(best.params.values())), before[best.where])
+    elif best.effect in CAR_TERMS:            # the car itself changed: an axle's bar, the body
+        after = predict_car(record, apply_car_term(config, best.effect, best.where, next(iter(best.params.values()))))
     else:
         after = predict_car(record, config, [CarEffect(REGISTRY[best.effect], best.where, dict(best.params))])
     rows_after = _held_out_rms(record, after)

@@ -19,6 +19,9 @@ Stated choices:
   at rest under it before the record, as ``predict_car`` starts the car);
 * left out on the car: aero effects (the loaders' measured forces are all the aero there is)
   and the rig's guide friction (a 7-post car rides on its tyres, not on guides);
+* the car's own terms (``physics.effects.car_terms``: an axle's anti-roll bar, the body's
+  mass and inertias) are screened by their finite-difference sensitivity (one simulation of
+  the changed car each, at ``TERM_STEPS`` of the term's scale);
 * sensor faults are candidates too (``SENSOR_FAULTS``): a channel's gain error (measured =
   (1 + g) x the truth, regressor the model's channel) or offset (regressor 1), in that
   channel alone; physics moves several channels at once, a sensor one, which is how the
@@ -33,6 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from aero_rig_nodes.physics.effects import FORCE_FIELDS, REGISTRY, Effect, Signals, sample_road_velocity
+from aero_rig_nodes.physics.effects.car_terms import CAR_TERMS, apply_car_term, car_term_places
 from aero_rig_nodes.physics.effects.on_car import CarEffectSimulator
 from aero_rig_nodes.physics.modal import ModalSimulator
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
@@ -42,11 +46,12 @@ from ..measured_car import car_inputs, model_outputs
 from .residual import noise_sigma
 from .screen import force_matrix, screen_points
 
-__all__ = ["CarCandidate", "CarResidual", "SENSOR_FAULTS", "screen_car", "sensor_model", "min_gain", "FIT_FRACTION", "NOT_ON_THE_CAR"]
+__all__ = ["CarCandidate", "CarResidual", "SENSOR_FAULTS", "screen_car", "sensor_model", "term_response", "min_gain", "FIT_FRACTION", "NOT_ON_THE_CAR"]
 
 FIT_FRACTION = 0.7
 NOT_ON_THE_CAR = ("guide_friction",)
 SENSOR_FAULTS = {"sensor_gain": "gain_error", "sensor_offset": "offset"}   # kind -> its parameter
+TERM_STEPS = 10.0
 
 
 @dataclass(frozen=True)
@@ -63,6 +68,10 @@ class CarCandidate:
     @property
     def is_sensor(self) -> bool:
         return self.effect in SENSOR_FAULTS
+
+    @property
+    def is_car_term(self) -> bool:
+        return self.effect in CAR_TERMS
 
     @property
     def label(self) -> str:
@@ -159,6 +168,28 @@ def _screen_sensors(res: CarResidual) -> list[CarCandidate]:
     return rows
 
 
+def term_response(res: CarResidual, name: str, where: str, value: float) -> NDArray[np.float64]:
+    """The weighted channels of the car with a car term at ``value``, minus the nominal's."""
+    sim = CarEffectSimulator(apply_car_term(res.config, name, where, value), [], res.dt)
+    out = sim.run(res.road, res.loads, start="static").outputs[:, res.rows]
+    return (out - res.out.outputs[:, res.rows]) / res.sigma
+
+
+def _screen_car_terms(res: CarResidual) -> list[CarCandidate]:
+    rows = []
+    n_hold = int(res.hold.sum()) * res.w0.shape[1]
+    for term in CAR_TERMS.values():
+        h = TERM_STEPS * term.scale
+        for where in car_term_places(res.config, term):
+            sens = term_response(res, term.name, where, h) / h
+            a, b = sens[res.fit].ravel(), res.w0[res.fit].ravel()
+            theta = float(np.clip(a @ b / (a @ a), term.lower, term.upper))
+            gain = lambda m: float(np.sum(res.w0[m] ** 2) - np.sum((res.w0[m] - theta * sens[m]) ** 2))  # noqa: E731
+            rows.append(CarCandidate(term.name, where, {term.parameter: theta}, gain(res.fit), gain(res.hold),
+                                     gain(res.hold) >= min_gain(n_hold)))
+    return rows
+
+
 def screen_car(record: MeasuredRecord, config: VehicleConfig, *,
                residual: "CarResidual | None" = None) -> list[CarCandidate]:
     """Every library effect that can sit on the car, at every corner, ranked by held-out gain
@@ -172,4 +203,4 @@ def screen_car(record: MeasuredRecord, config: VehicleConfig, *,
             row = _screen_one(res, effect, corner)
             if row is not None:
                 rows.append(row)
-    return sorted(rows + _screen_sensors(res), key=lambda r: -r.gain_hold)
+    return sorted(rows + _screen_car_terms(res) + _screen_sensors(res), key=lambda r: -r.gain_hold)

@@ -1,0 +1,85 @@
+"""Terms of the whole car that no one corner holds: an axle's anti-roll bar, the body's mass and inertias.
+
+The effect library (``base.Effect``) is written for one corner; these act on the car
+itself, as changes of its configuration (``VehicleConfig``), so the changed car is exact
+(its matrices rebuilt, not a held force). Each has a name, where it acts (an axle, or the
+body), one parameter with its SI unit, physical bounds and a typical scale (for fits and
+finite differences), and a neutral value 0.
+
+* ``anti_roll_bar_error[axle]``: the bar's rate at the wheel pair (N/m of wheel-travel
+  difference) differs by ``delta_Npm``; an axle without a bar gets one of that rate;
+* ``body_mass_error[body]``: the sprung mass differs by ``delta_kg`` at the CG;
+* ``pitch_inertia_error[body]``, ``roll_inertia_error[body]``: ``delta_kgm2``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+from ..errors import ParameterError
+from ..vehicle.config import VehicleConfig
+
+__all__ = ["CarTerm", "CAR_TERMS", "car_term_places", "apply_car_term"]
+
+
+@dataclass(frozen=True)
+class CarTerm:
+    name: str
+    parameter: str
+    lower: float
+    upper: float
+    scale: float
+    doc: str
+    change: Callable[[VehicleConfig, str, float], VehicleConfig]
+    on_axle: bool
+
+
+def _bar(config: VehicleConfig, axle: str, delta: float) -> VehicleConfig:
+    corners = config.axle_corners[config.axle_names.index(axle)]
+    if len(corners) != 2:
+        raise ParameterError(f"anti_roll_bar_error[{axle}]: the axle has {len(corners)} corner(s), a bar needs two")
+    bars = [list(b) for b in config.anti_roll_bars]
+    for bar in bars:
+        if (bar[0], bar[1]) == tuple(corners):
+            bar[2] += delta
+            break
+    else:
+        bars.append([corners[0], corners[1], delta])
+    if any(b[2] < 0 for b in bars):
+        raise ParameterError(f"anti_roll_bar_error[{axle}] = {delta!r} N/m: leaves the bar's rate below 0")
+    return config.with_(anti_roll_bars=tuple((int(b[0]), int(b[1]), float(b[2])) for b in bars))
+
+
+def _body(index: int) -> Callable[[VehicleConfig, str, float], VehicleConfig]:
+    def change(config: VehicleConfig, where: str, delta: float) -> VehicleConfig:
+        if index >= config.n_body:
+            raise ParameterError(f"{config.name}: a heave-only body has no pitch or roll inertia")
+        m = config.body_mass_matrix.astype(float).copy()
+        m[index, index] += delta
+        if m[index, index] <= 0:
+            raise ParameterError(f"a body inertia change of {delta!r} leaves it <= 0")
+        return config.with_(body_mass_matrix=m)
+    return change
+
+
+CAR_TERMS = {t.name: t for t in (
+    CarTerm("anti_roll_bar_error", "delta_Npm", -2e6, 2e6, 1000.0, "bar rate at the wheel pair - nominal", _bar, True),
+    CarTerm("body_mass_error", "delta_kg", -500.0, 500.0, 1.0, "sprung mass - nominal", _body(0), False),
+    CarTerm("pitch_inertia_error", "delta_kgm2", -1000.0, 1000.0, 1.0, "pitch inertia - nominal", _body(1), False),
+    CarTerm("roll_inertia_error", "delta_kgm2", -500.0, 500.0, 0.5, "roll inertia - nominal", _body(2), False),
+)}
+
+
+def car_term_places(config: VehicleConfig, term: CarTerm) -> tuple[str, ...]:
+    """Where the term can act on this car: its axles with two corners, or the body."""
+    if term.on_axle:
+        return tuple(a for a, c in zip(config.axle_names, config.axle_corners) if len(c) == 2)
+    return ("body",) if term.name == "body_mass_error" or config.n_body == 3 else ()
+
+
+def apply_car_term(config: VehicleConfig, name: str, where: str, value: float) -> VehicleConfig:
+    """The car with the term's change (bounds checked: a ParameterError names term and value)."""
+    term = CAR_TERMS[name]
+    if not term.lower <= value <= term.upper:
+        raise ParameterError(f"{name}[{where}].{term.parameter} = {value!r}: outside [{term.lower:g}, {term.upper:g}]")
+    return term.change(config, where, float(value))
