@@ -68,7 +68,7 @@ def test_the_record_round_trips_through_its_csv(tmp_path):
 
 def test_the_posts_and_loaders_go_to_the_cars_own_columns():
     rec = record()
-    road, loads = car_inputs(rec, CONFIG)
+    road, loads, _, _ = car_inputs(rec, CONFIG)
     for i, c in enumerate(CORNERS):
         assert np.array_equal(road[:, CONFIG.corner_names.index(c.upper())], rec[f"post_{c}_m"])
     assert np.array_equal(loads[:, CONFIG.loader_names.index("rear")], rec["loader_rear_N"])

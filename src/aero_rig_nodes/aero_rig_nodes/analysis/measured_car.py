@@ -7,7 +7,9 @@ One row per sample at a constant rate, a header row, comma separated, SI units (
                        (post displacements, up positive)
     inputs, optional:  loader_fl_N, loader_fr_N, loader_rear_N (the loaders' measured forces
                        on the body, positive down, mean included; all three or none),
-                       speed_mps
+                       speed_mps, post_vel_<c>_mps (the posts' measured velocity, all four or
+                       none: a rig's posts report it; without, the model takes the samples'
+                       backward difference for the tyres' damping)
     outputs, any subset with at least one per corner:
                        damper_<c>_m       wheel-travel compression (unsprung minus sprung at
                                           the wheel, compression positive)
@@ -31,25 +33,27 @@ problem, and nothing is repaired.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from ..physics.vehicle.config import VehicleConfig
 from .measured import MeasuredDataError, MeasuredRecord, check_samples, read_table
 
-__all__ = ["CORNERS", "POSTS", "LOADERS", "OUTPUT_CHANNELS", "load_car_csv", "validate_car", "car_inputs",
+__all__ = ["CORNERS", "POSTS", "POST_VELOCITIES", "LOADERS", "CarInputs", "OUTPUT_CHANNELS", "load_car_csv", "validate_car", "car_inputs",
            "model_outputs", "write_car_csv"]
 
 CORNERS = ("fl", "fr", "rl", "rr")
 AXLES = ("front", "rear")
 POSTS = tuple(f"post_{c}_m" for c in CORNERS)
+POST_VELOCITIES = tuple(f"post_vel_{c}_mps" for c in CORNERS)
 LOADERS = ("loader_fl_N", "loader_fr_N", "loader_rear_N")
 # Per-corner output channel -> the car's output field (``vehicle.statespace.CORNER_FIELDS``).
 _CORNER_OUTPUTS = {"damper_{c}_m": "suspension_compression_m", "tire_load_{c}_N": "tire_load_change_N",
                    "hub_acc_{c}_mps2": "unsprung_acc_mps2", "body_acc_{c}_mps2": "sprung_acc_mps2"}
 OUTPUT_CHANNELS = tuple(p.format(c=c) for p in _CORNER_OUTPUTS for c in CORNERS) + tuple(
     f"{a}_ride_height_m" for a in AXLES)
-ALLOWED = ("time_s",) + POSTS + LOADERS + ("speed_mps",) + OUTPUT_CHANNELS
+ALLOWED = ("time_s",) + POSTS + LOADERS + ("speed_mps",) + POST_VELOCITIES + OUTPUT_CHANNELS
 # Physical bounds (|value| <=): beyond them a cell is a unit slip or garbage, not a measurement.
 _BOUND_BY_UNIT = {"m": 1.0, "N": 1e6, "mps2": 1e4, "mps": 150.0}
 
@@ -71,10 +75,11 @@ def validate_car(time_s: np.ndarray, channels: dict[str, np.ndarray], source: st
     unknown = [c for c in channels if c not in ALLOWED]
     if unknown:
         raise MeasuredDataError(f"{source}: unknown channel(s) {', '.join(unknown)}; allowed: {', '.join(ALLOWED[1:])}")
-    loaders = [c for c in LOADERS if c in channels]
-    if loaders and len(loaders) != len(LOADERS):
-        raise MeasuredDataError(f"{source}: loader forces {', '.join(loaders)} without "
-                                f"{', '.join(c for c in LOADERS if c not in channels)}: all three or none")
+    for group, what in ((LOADERS, "loader forces"), (POST_VELOCITIES, "post velocities")):
+        given = [c for c in group if c in channels]
+        if given and len(given) != len(group):
+            raise MeasuredDataError(f"{source}: {what} {', '.join(given)} without "
+                                    f"{', '.join(c for c in group if c not in channels)}: all {len(group)} or none")
     blind = [c for c in CORNERS if not any(p.format(c=c) in channels for p in _CORNER_OUTPUTS)]
     if blind:
         raise MeasuredDataError(f"{source}: no output channel at corner(s) {', '.join(blind)} (need at least one "
@@ -121,16 +126,29 @@ def model_outputs(record: MeasuredRecord, config: VehicleConfig) -> dict[str, st
     return out
 
 
-def car_inputs(record: MeasuredRecord, config: VehicleConfig) -> tuple[np.ndarray, np.ndarray | None]:
-    """The posts (N, n_corners) and the loaders' forces (N, 3) or None, in the car's order.
+class CarInputs(NamedTuple):
+    road_m: np.ndarray                          # (N, n_corners), the car's corner order
+    loader_force_N: np.ndarray | None           # (N, 3), the car's loader order; None: no loaders
+    road_vel_mps: np.ndarray | None             # (N, n_corners); None: not measured
+    outputs_at: str                             # "sample" (a DAQ's) or "previous" (a rig plant's left limits)
+
+
+def car_inputs(record: MeasuredRecord, config: VehicleConfig) -> CarInputs:
+    """The posts, the loaders' forces and the posts' velocities in the car's order, and when
+    the outputs were taken (``record.meta["outputs_at"]``: a rig bag's record says "previous").
 
     The contract's loaders are the 7-post rig's: front left, front right, rear (on the centre
     line); the car's loaders are matched by their places (left, right, centre)."""
     road = np.zeros((len(record), config.n_corners))
+    vel = np.zeros((len(record), config.n_corners)) if record.has(POST_VELOCITIES[0]) else None
     for c in CORNERS:
-        road[:, config.corner_names.index(_car_corner(config, c))] = record[f"post_{c}_m"]
+        i = config.corner_names.index(_car_corner(config, c))
+        road[:, i] = record[f"post_{c}_m"]
+        if vel is not None:
+            vel[:, i] = record[f"post_vel_{c}_mps"]
+    outputs_at = str(record.meta.get("outputs_at", "sample"))
     if not record.has(LOADERS[0]):
-        return road, None
+        return CarInputs(road, None, vel, outputs_at)
     if len(config.loader_names) != 3:
         raise MeasuredDataError(f"the car {config.name!r} has {len(config.loader_names)} loader(s): a 7-post "
                                 "record's three loader forces need a car with three")
@@ -139,4 +157,4 @@ def car_inputs(record: MeasuredRecord, config: VehicleConfig) -> tuple[np.ndarra
     rear = next(i for i in range(3) if i not in (left, right))
     loads = np.zeros((len(record), 3))
     loads[:, left], loads[:, right], loads[:, rear] = (record[name] for name in LOADERS)
-    return road, loads
+    return CarInputs(road, loads, vel, outputs_at)

@@ -5,7 +5,7 @@
     discrepancy FRF.csv --frequency [--json out.json]       # frequency_hz, magnitude_db, phase_deg[, group]
     discrepancy paper-cfd --frequency                         # the paper's CFD points against Theodorsen
     discrepancy --write-example example.csv                   # the docs' worked-example record
-    discrepancy SEVEN_POST.csv --car car.yaml [--json out.json] [--text out.md]   # the whole car
+    discrepancy SEVEN_POST.csv|BAG_DIR --car car.yaml [--json out.json] [--text out.md]   # the whole car
 
 RECORD is a CSV following the measured-data contract (``analysis.measured``) or a
 rosbag2 folder recorded by the rig (``/corner_state`` and, with aero, ``/aero_load``),
@@ -17,7 +17,8 @@ its samples by cubic segments (samples of a continuous road); ``--input-hold`` s
 are compared from the contract's zero (static sag and mean forces are evidence); a channel
 whose zero is not known gets a fitted offset with ``--zero-unknown``.
 With ``--car`` (a car params file, ``config/f4_single_seater.yaml`` format) the record is a
-7-post CSV (``analysis.measured_car``): the effect the car lacks and the corner it sits at
+7-post CSV (``analysis.measured_car``) or a 7-post rig bag (converted to that contract,
+``analysis.car.contract``): the effect the car lacks and the corner it sits at
 (``analysis.discrepancy.car_refine``), and every channel's held-out residual before and after.
 ``--nominal`` is a rig params file (plain or ROS 2; an ``effects`` section is the
 nominal's own effects); default: the paper's parameters. The summary goes to stdout,
@@ -180,8 +181,20 @@ def _run_car(args: argparse.Namespace) -> int:
     if not args.input:
         raise ValueError("give a 7-post record (CSV) with --car")
     progress = Progress.from_args("discrepancy", args)
-    config = VehicleConfig.from_car_params(CarParams.from_yaml(args.car))
-    record = load_car_csv(args.input)
+    params = CarParams.from_yaml(args.car)
+    config = VehicleConfig.from_car_params(params)
+    path = Path(args.input)
+    if path.is_dir():       # a 7-post rig bag: its record in the contract (analysis.car.contract)
+        from aero_rig_nodes.analysis.car.contract import contract_from_car_record
+        from aero_rig_nodes.records import load_car_input
+
+        bag = load_car_input(path, params, allow_failed=args.allow_failed)
+        if bag.meta.get("plant_nonlinear"):
+            raise ValueError(f"{path}: the plant ran its nonlinear car; the whole-car pass models the linear one")
+        config = config.with_aero(str(bag.meta.get("aero_model") or "transient"))
+        record = contract_from_car_record(bag, config)
+    else:
+        record = load_car_csv(path)
     progress(f"{record.source}: {len(record)} samples at {record.rate_hz:g} Hz; screening every effect at "
              f"every corner of {config.name}")
     report = car_report(record, config, find_car_effect(record, config))

@@ -49,10 +49,11 @@ def predict_car(record: MeasuredRecord, config: VehicleConfig, effects: Sequence
     if record.has("speed_mps") and not record.has(LOADERS[0]):
         raise MeasuredDataError(f"{record.source}: speed_mps without loader forces: the whole-car loop takes the "
                                 "loaders' measured forces (the wing's aero model from the speed is not in it yet)")
-    road, loads = car_inputs(record, config)
+    inputs = car_inputs(record, config)
     outputs = model_outputs(record, config)
     sim = CarEffectSimulator(config, effects, record.dt_s, substeps=substeps)
-    result = sim.run(road, loads, start="static")
+    result = sim.run(inputs.road_m, inputs.loader_force_N, start="static", road_vel_mps=inputs.road_vel_mps,
+                     outputs_at=inputs.outputs_at)
     return {channel: result[label] for channel, label in outputs.items()}
 
 

@@ -65,9 +65,7 @@ def indistinguishable(n_values: int) -> float:
 
 
 def _simulate(res: CarResidual, cand: CarEffect) -> np.ndarray:
-    sim = CarEffectSimulator(res.config, [cand], res.dt)
-    out = sim.run(res.road, res.loads, start="static")
-    return out.outputs[:, res.rows]
+    return res.run(CarEffectSimulator(res.config, [cand], res.dt)).outputs[:, res.rows]
 
 
 class _Fit:
@@ -99,7 +97,7 @@ class _Fit:
         res = self.res
         sim = CarEffectSimulator(res.config, [CarEffect(self.effect, self.corner, self.params(x))], res.dt)
         try:
-            outs = sim.run_variants(res.road, res.loads, [[self.params(p)] for p in points], start="static")
+            outs = res.run_variants(sim, [[self.params(p)] for p in points])
         except PhysicsError:
             return np.zeros((int(self.fit_rows.sum()), len(x)))
         r = [self._weighted(o.outputs[:, res.rows])[self.fit_rows] for o in outs]

@@ -88,10 +88,11 @@ class CarResidual:
 
     def __init__(self, record: MeasuredRecord, config: VehicleConfig) -> None:
         self.config, self.dt = config, record.dt_s
-        self.road, self.loads = car_inputs(record, config)
+        self.inputs = car_inputs(record, config)
+        self.road, self.loads = self.inputs.road_m, self.inputs.loader_force_N
         channels = model_outputs(record, config)
         self.sim = CarEffectSimulator(config, [], self.dt)
-        self.out = self.sim.run(self.road, self.loads, start="static")
+        self.out = self.run(self.sim)
         labels = list(self.out.labels)
         self.channels = list(channels)
         self.rows = [labels.index(label) for label in channels.values()]
@@ -103,11 +104,21 @@ class CarResidual:
         self.hold = ~self.fit
         self._responses: dict[str, ModalSimulator] = {}
 
+    def run(self, sim: CarEffectSimulator):
+        """``sim`` on this record's inputs, as the nominal ran (static start, its velocities and hold)."""
+        return sim.run(self.road, self.loads, start="static", road_vel_mps=self.inputs.road_vel_mps,
+                       outputs_at=self.inputs.outputs_at)
+
+    def run_variants(self, sim: CarEffectSimulator, variants):
+        return sim.run_variants(self.road, self.loads, variants, start="static", road_vel_mps=self.inputs.road_vel_mps,
+                                outputs_at=self.inputs.outputs_at)
+
     def signals(self, corner: str) -> Signals:
         o, i = self.out, self.config.corner_names.index(corner)
         road = self.road[:, i]
+        rvel = sample_road_velocity(road, self.dt) if self.inputs.road_vel_mps is None else self.inputs.road_vel_mps[:, i]
         return Signals(o[f"sprung_disp_m[{corner}]"], o[f"unsprung_disp_m[{corner}]"], o[f"sprung_vel_mps[{corner}]"],
-                       o[f"unsprung_vel_mps[{corner}]"], road, sample_road_velocity(road, self.dt),
+                       o[f"unsprung_vel_mps[{corner}]"], road, rvel,
                        o[f"sprung_acc_mps2[{corner}]"], o[f"unsprung_acc_mps2[{corner}]"], None, self.dt)
 
     def response(self, corner: str, forces: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -170,8 +181,7 @@ def _screen_sensors(res: CarResidual) -> list[CarCandidate]:
 
 def term_response(res: CarResidual, name: str, where: str, value: float) -> NDArray[np.float64]:
     """The weighted channels of the car with a car term at ``value``, minus the nominal's."""
-    sim = CarEffectSimulator(apply_car_term(res.config, name, where, value), [], res.dt)
-    out = sim.run(res.road, res.loads, start="static").outputs[:, res.rows]
+    out = res.run(CarEffectSimulator(apply_car_term(res.config, name, where, value), [], res.dt)).outputs[:, res.rows]
     return (out - res.out.outputs[:, res.rows]) / res.sigma
 
 

@@ -170,7 +170,8 @@ class CarEffectSimulator:
         """(Ad, Bd) of the car at the (sub)step: the state map and every input's column (``sysc``'s order)."""
         return self._ad, self._bd
 
-    def _inputs(self, road_m: ArrayLike, loader_force_N: ArrayLike | None) -> NDArray[np.float64]:
+    def _inputs(self, road_m: ArrayLike, loader_force_N: ArrayLike | None,
+                road_vel_mps: ArrayLike | None = None) -> NDArray[np.float64]:
         cfg = self.config
         road = np.atleast_2d(np.asarray(road_m, float))
         if road.ndim != 2 or road.shape[1] != cfg.n_corners:
@@ -180,29 +181,45 @@ class CarEffectSimulator:
             np.asarray(loader_force_N, float).reshape(n, len(cfg.loader_names))
         if not (np.all(np.isfinite(road)) and np.all(np.isfinite(loads))):
             raise PhysicsError("road or loader forces hold a NaN or inf: nothing simulated")
-        rvel = np.column_stack([sample_road_velocity(road[:, i], self.dt_s) for i in range(cfg.n_corners)])
+        if road_vel_mps is None:
+            rvel = np.column_stack([sample_road_velocity(road[:, i], self.dt_s) for i in range(cfg.n_corners)])
+        else:
+            rvel = np.asarray(road_vel_mps, float).reshape(road.shape)
+            if not np.all(np.isfinite(rvel)):
+                raise PhysicsError("post velocities hold a NaN or inf: nothing simulated")
         return np.hstack([road, loads, rvel])
 
     def run(self, road_m: ArrayLike, loader_force_N: ArrayLike | None = None, *,
-            start: str = "rest") -> CarSimResult:
+            start: str = "rest", road_vel_mps: ArrayLike | None = None,
+            outputs_at: str = "sample") -> CarSimResult:
         """Outputs at t_k for the posts ``road_m`` (N, n_corners) and the loaders' whole forces
         ``loader_force_N`` (N, n_loaders; positive down; none: no loader force).
 
         ``start``: ``"rest"`` at the zero; ``"static"`` at the linear car's equilibrium under the
         first sample's inputs (a record that begins with the loaders already pushing: the car
-        has sagged under them before it); the nonlinear effects' forces there are not in it."""
-        u, x0 = self._prepare(road_m, loader_force_N, start)
+        has sagged under them before it); the nonlinear effects' forces there are not in it.
+        ``road_vel_mps``: the posts' velocity (tyre damping; default: the backward difference of
+        the samples). ``outputs_at``: ``"sample"``, the outputs at t_k with the inputs of sample k
+        (a DAQ's samples of one instant); ``"previous"``, with those held over the tick before
+        (the rig plant's left limits: its tyre loads, accelerations and ride heights at t_k)."""
+        u, x0 = self._prepare(road_m, loader_force_N, start, road_vel_mps)
+        if outputs_at not in ("sample", "previous"):
+            raise ParameterError(f"outputs_at = {outputs_at!r}: must be 'sample' or 'previous'")
+        left = outputs_at == "previous"
         if not self.nonlinear:
             nd = self._n_drive
-            y = ModalSimulator(self._ad, self._bd[:, :nd], self.sysc.C, np.asarray(self.sysc.D)[:, :nd]).run(u, x0)
-            return CarSimResult(np.ascontiguousarray(y), self.labels, np.zeros((len(u), 0)), 1)
+            d = np.asarray(self.sysc.D)[:, :nd]
+            y = np.array(ModalSimulator(self._ad, self._bd[:, :nd], self.sysc.C, d).run(u, x0))
+            return CarSimResult(_left_limits(y, u, d, left, self._rest(u)), self.labels,
+                                np.zeros((len(u), 0)), 1)
         corners = {ce.corner for ce in self.nonlinear}
         forces = (self._one_corner_forces(u, x0, corners.pop(), [[dict(ce.params) for ce in self.nonlinear]])[0]
                   if len(corners) == 1 else self._held_forces(u, x0))          # (N * ns, 5 * n_corners)
-        return self._result(u, x0, forces)
+        return self._result(u, x0, forces, left)
 
     def run_variants(self, road_m: ArrayLike, loader_force_N: ArrayLike | None,
-                     variants: Sequence[Sequence[Mapping[str, float]]], *, start: str = "rest") -> list[CarSimResult]:
+                     variants: Sequence[Sequence[Mapping[str, float]]], *, start: str = "rest",
+                     road_vel_mps: ArrayLike | None = None, outputs_at: str = "sample") -> list[CarSimResult]:
         """The car with the same nonlinear effects under other parameters (per variant, one
         mapping per effect in ``nonlinear`` order; all at one corner), stepped together by the
         one-corner kernel's batch: a finite-difference Jacobian costs about one run. The
@@ -210,28 +227,39 @@ class CarEffectSimulator:
         corners = {ce.corner for ce in self.nonlinear}
         if len(corners) != 1 or any(len(v) != len(self.nonlinear) for v in variants):
             raise PhysicsError("run_variants: nonlinear effects at one corner, one parameter mapping each per variant")
-        u, x0 = self._prepare(road_m, loader_force_N, start)
+        u, x0 = self._prepare(road_m, loader_force_N, start, road_vel_mps)
         validated = [[ce.effect.validate(p, f"effects.{ce.corner}") for ce, p in zip(self.nonlinear, v)] for v in variants]
-        return [self._result(u, x0, f) for f in self._one_corner_forces(u, x0, corners.pop(), validated)]
+        left = outputs_at == "previous"
+        return [self._result(u, x0, f, left) for f in self._one_corner_forces(u, x0, corners.pop(), validated)]
 
-    def _prepare(self, road_m: ArrayLike, loader_force_N: ArrayLike | None,
-                 start: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        u = self._inputs(road_m, loader_force_N)
+    def _prepare(self, road_m: ArrayLike, loader_force_N: ArrayLike | None, start: str,
+                 road_vel_mps: ArrayLike | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        u = self._inputs(road_m, loader_force_N, road_vel_mps)
         nd = self._n_drive
         if start not in ("rest", "static"):
             raise ParameterError(f"start = {start!r}: must be 'rest' or 'static'")
-        if start == "static":   # at rest before the record: no post velocity at its first sample
+        if start == "static" and road_vel_mps is None:   # at rest before: the first difference is 0
             u[0, nd - self.config.n_corners:] = 0.0
-        x0 = (np.linalg.solve(np.asarray(self.sysc.A), -np.asarray(self.sysc.B)[:, :nd] @ u[0])
+        x0 = (np.linalg.solve(np.asarray(self.sysc.A), -np.asarray(self.sysc.B)[:, :nd] @ self._rest(u))
               if start == "static" else np.zeros(self._ad.shape[0]))
         return u, x0
 
-    def _result(self, u: NDArray[np.float64], x0: NDArray[np.float64], forces: NDArray[np.float64]) -> CarSimResult:
+    def _rest(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The first sample's inputs without post velocity: the car at rest before the record."""
+        rest = u[0].copy()
+        rest[self._n_drive - self.config.n_corners:self._n_drive] = 0.0
+        return rest
+
+    def _result(self, u: NDArray[np.float64], x0: NDArray[np.float64], forces: NDArray[np.float64],
+                left: bool = False) -> CarSimResult:
         ns = self.substeps
         u_all = np.hstack([np.repeat(u, ns, axis=0), forces])
-        y = ModalSimulator(self._ad, self._bd, self.sysc.C, self.sysc.D).run(u_all, x0)[::ns]
+        y = np.array(ModalSimulator(self._ad, self._bd, self.sysc.C, self.sysc.D).run(u_all, x0)[::ns])
         main = [self._main_column(ce) for ce in self.nonlinear]
-        return CarSimResult(np.ascontiguousarray(y), self.labels, forces[::ns][:, main], ns)
+        held = np.hstack([u, forces[ns - 1::ns]])      # what was held over the last sub-step before t_k+1
+        return CarSimResult(_left_limits(y, held, np.asarray(self.sysc.D), left, self._rest(u), u_all[::ns]),
+                            self.labels,
+                            forces[::ns][:, main], ns)
 
     def _main_column(self, ce: CarEffect) -> int:
         return self.config.corner_names.index(ce.corner) * len(FORCE_FIELDS) + FORCE_FIELDS.index(ce.effect.acts_on[0])
@@ -307,3 +335,17 @@ class CarEffectSimulator:
         forces = np.zeros((len(drive), len(FORCE_FIELDS) * cfg.n_corners))
         forces[:, used] = held
         return forces
+
+
+def _left_limits(y: NDArray[np.float64], held: NDArray[np.float64], d: NDArray[np.float64], left: bool,
+                 rest: NDArray[np.float64], at_sample: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+    """With ``left`` (``outputs_at="previous"``): each output's feedthrough taken with what was
+    held just before t_k (the last sub-step of the tick before; at k = 0 the car at rest:
+    ``rest``, the first inputs without post velocity, no effect force)."""
+    if not left:
+        return np.ascontiguousarray(y)
+    now = held if at_sample is None else at_sample
+    first = np.zeros(now.shape[1])
+    first[:rest.size] = rest
+    before = np.vstack([first[None], held[:-1]])
+    return np.ascontiguousarray(y + (before - now) @ d.T)
