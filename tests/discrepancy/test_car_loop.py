@@ -1,7 +1,7 @@
 """The whole car's first pass on 7-post records it never saw: the effect, and the corner it sits at.
 
 Records from the F4 written out for the tests (``tests/support/f4_truth.py``: its own
-equations and integrator, none of the project's car classes), 6 s at 500 Hz, a random road
+equations and integrator, none of the project's car classes), 4 s at 500 Hz, a random road
 on the four posts and swinging loaders, at DAQ noise. Checked: a nominal record is no
 significant effect (no candidate passes the screen's threshold); a spring 4 kN/m stiffer at
 the front right is a spring error at the front right, fitted within 2 %, the residual left
@@ -25,12 +25,13 @@ from support.f4_truth import f4_record
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(300)]
 PARAMS = CarParams.named("f4_single_seater")
 CONFIG = VehicleConfig.from_car_params(PARAMS)
+SECONDS = 4.0   # 2,000 samples at 500 Hz: the verdicts below are the same as on 6 s (run here)
 
 
 @functools.lru_cache(maxsize=None)
 def finding(sensor: tuple[str, str, float] | None = None, **truth):
     """The first pass on an F4 record; ``sensor``: (channel, "gain" | "offset", value) misread."""
-    t, channels = f4_record(PARAMS, **truth)
+    t, channels = f4_record(PARAMS, seconds=SECONDS, **truth)
     if sensor is not None:
         name, kind, value = sensor
         channels[name] = channels[name] * (1.0 + value) if kind == "gain" else channels[name] + value
@@ -84,3 +85,17 @@ def test_a_term_of_the_whole_car_is_found_where_it_acts(truth, label, param, val
     assert f.status == "effect found" and f.best.label == label, (f.best, f.screened[:3])
     assert f.best.params[param] == pytest.approx(value, rel=0.03)
     assert not f.indistinguishable
+
+
+def test_two_effects_at_two_corners_are_both_found_where_they_sit():
+    f = finding(bump=(2, 0.003, 100000.0), wheel_rate_change=(1, 4000.0))   # RL stop, FR spring
+    assert f.status == "effects found", [e.label for e in f.effects]
+    assert sorted(e.label for e in f.effects) == ["bump_stop[RL]", "spring_error[FR]"]
+    spring = next(e for e in f.effects if e.effect == "spring_error")
+    assert spring.params["delta_Npm"] == pytest.approx(4000.0, rel=0.03)
+
+
+def test_one_effect_is_one_effect_not_it_and_its_remnant():
+    for truth in ({"wheel_rate_change": (1, 4000.0)}, {"bump": (2, 0.003, 100000.0)}, {"mass_change_kg": 25.0}):
+        f = finding(**truth)
+        assert len(f.effects) == 1, (truth, [e.label for e in f.effects])

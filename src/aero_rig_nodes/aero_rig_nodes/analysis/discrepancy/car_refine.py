@@ -15,7 +15,7 @@ the best screened gain, at most ``MAX_REFINED`` (a screen ranks; it does not dec
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -28,11 +28,12 @@ from aero_rig_nodes.physics.errors import ParameterError, PhysicsError
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
 from ..measured import MeasuredRecord
-from .car_screen import SENSOR_FAULTS, CarCandidate, CarResidual, screen_car, term_response
+from .car_screen import SENSOR_FAULTS, CarCandidate, CarResidual, Explained, screen_car, term_response
 
-__all__ = ["RefinedCandidate", "CarFinding", "refine_car", "find_car_effect", "REFINE_SHARE", "MAX_REFINED"]
+__all__ = ["RefinedCandidate", "CarFinding", "refine_car", "find_car_effect", "explain", "MAX_EFFECTS", "REFINE_SHARE", "MAX_REFINED"]
 
 REFINE_SHARE, MAX_REFINED, MAX_EVALUATIONS = 0.3, 4, 40
+MAX_EFFECTS, SECOND_SHARE = 2, 0.5
 
 
 @dataclass(frozen=True)
@@ -52,11 +53,12 @@ class RefinedCandidate:
 class CarFinding:
     """The verdict of the first whole-car pass: the effect and corner that hold, or none."""
 
-    status: str                                  # "no significant effect" | "effect found" | "sensor fault"
+    status: str             # "no significant effect" | "effect found" | "effects found" | "sensor fault"
     best: RefinedCandidate | None
     indistinguishable: tuple[RefinedCandidate, ...]
     j0_hold: float
     screened: tuple[CarCandidate, ...]
+    effects: tuple[RefinedCandidate, ...] = ()  # what holds, in the order found (best first)
 
 
 def indistinguishable(n_values: int) -> float:
@@ -65,7 +67,8 @@ def indistinguishable(n_values: int) -> float:
 
 
 def _simulate(res: CarResidual, cand: CarEffect) -> np.ndarray:
-    return res.run(CarEffectSimulator(res.config, [cand], res.dt)).outputs[:, res.rows]
+    """The record's channels of the car with what is explained and the candidate."""
+    return res.channels_of(res.run(CarEffectSimulator(res.config, res.effects + [cand], res.dt)))
 
 
 class _Fit:
@@ -74,9 +77,11 @@ class _Fit:
 
     def __init__(self, res: CarResidual, effect, corner: str, free, fixed: Mapping[str, float]) -> None:
         self.res, self.effect, self.corner, self.free, self.fixed = res, effect, corner, free, dict(fixed)
-        self.base = res.out.outputs[:, res.rows]
+        self.base = res.base
         self.fit_rows = np.repeat(res.fit, res.w0.shape[1])
-        self.batched = effect.linear_terms(effect.defaults()) is None      # held forces: batch the variants
+        # Held forces alone at the candidate's corner: the variants go in one batch.
+        self.batched = effect.linear_terms(effect.defaults()) is None and not any(
+            ce.effect.linear_terms(ce.params) is None for ce in res.effects)
 
     def params(self, x: np.ndarray) -> dict[str, float]:
         return {**self.fixed, **{p.name: float(v) for p, v in zip(self.free, x)}}
@@ -95,12 +100,12 @@ class _Fit:
         steps = np.where(x + steps <= hi, steps, -steps)
         points = [x] + [x + np.eye(len(x))[i] * steps[i] for i in range(len(x))]
         res = self.res
-        sim = CarEffectSimulator(res.config, [CarEffect(self.effect, self.corner, self.params(x))], res.dt)
+        sim = CarEffectSimulator(res.config, res.effects + [CarEffect(self.effect, self.corner, self.params(x))], res.dt)
         try:
             outs = res.run_variants(sim, [[self.params(p)] for p in points])
         except PhysicsError:
             return np.zeros((int(self.fit_rows.sum()), len(x)))
-        r = [self._weighted(o.outputs[:, res.rows])[self.fit_rows] for o in outs]
+        r = [self._weighted(res.channels_of(o))[self.fit_rows] for o in outs]
         return np.column_stack([(r[i + 1] - r[0]) / steps[i] for i in range(len(x))])
 
 
@@ -159,17 +164,54 @@ def _to_refine(screened: Sequence[CarCandidate]) -> list[CarCandidate]:
     return [c for c in significant if c.gain_hold >= REFINE_SHARE * best][:MAX_REFINED]
 
 
-def find_car_effect(record: MeasuredRecord, config: VehicleConfig) -> CarFinding:
-    """Screen every effect at every corner, refine the few that lead, name what holds."""
-    res = CarResidual(record, config)
+def explain(explained: Explained, found: RefinedCandidate) -> Explained:
+    """``explained`` with ``found`` added: an effect at a corner, a change of the car, or a sensor."""
+    value = next(iter(found.params.values()))
+    if found.effect in SENSOR_FAULTS:
+        return replace(explained, sensors=explained.sensors + ((found.effect, found.where, value),))
+    if found.effect in CAR_TERMS:
+        return replace(explained, car_terms=explained.car_terms + ((found.effect, found.where, value),))
+    effect = CarEffect(REGISTRY[found.effect], found.where, dict(found.params))
+    return replace(explained, effects=explained.effects + (effect,))
+
+
+def _stage(res: CarResidual, record: MeasuredRecord, config: VehicleConfig, need_gain: float = 0.0
+           ) -> tuple[tuple[CarCandidate, ...], list[RefinedCandidate]]:
+    """Screen, then refine the leaders whose screened held-out gain reaches ``need_gain``."""
     screened = tuple(screen_car(record, config, residual=res))
+    j0_fit, j0_hold = float(np.sum(res.w0[res.fit] ** 2)), float(np.sum(res.w0[res.hold] ** 2))
+    leaders = [c for c in _to_refine(screened) if c.gain_hold >= need_gain]
+    return screened, sorted((_refined(res, c, j0_fit, j0_hold) for c in leaders), key=lambda r: r.j_hold)
+
+
+def find_car_effect(record: MeasuredRecord, config: VehicleConfig) -> CarFinding:
+    """Screen every candidate everywhere, refine the few that lead, keep what holds; then the
+    same on what is left with the first found in the model, for a second (``MAX_EFFECTS``).
+
+    A second is kept when it lowers the held-out sum of squares by at least ``SECOND_SHARE``
+    of what the first left above the noise's (one weighted unit per value): a remnant of the
+    first (its fit's last percent) is not a second effect."""
+    res = CarResidual(record, config)
+    n_hold = int(res.hold.sum()) * res.w0.shape[1]
+    screened, refined = _stage(res, record, config)
     j0_hold = float(np.sum(res.w0[res.hold] ** 2))
-    j0_fit = float(np.sum(res.w0[res.fit] ** 2))
-    refined = sorted((_refined(res, c, j0_fit, j0_hold) for c in _to_refine(screened)), key=lambda r: r.j_hold)
     if not refined:
         return CarFinding("no significant effect", None, (), j0_hold, screened)
     best = refined[0]
-    spread = indistinguishable(int(res.hold.sum()) * res.w0.shape[1])
-    twins = tuple(r for r in refined[1:] if r.j_hold - best.j_hold < spread)
-    status = "sensor fault" if best.effect in SENSOR_FAULTS else "effect found"
-    return CarFinding(status, best, twins, j0_hold, screened)
+    twins = tuple(r for r in refined[1:] if r.j_hold - best.j_hold < indistinguishable(n_hold))
+    found, explained = [best], explain(Explained(), best)
+    while len(found) < MAX_EFFECTS and not twins:
+        res = CarResidual(record, config, explained, sigma=res.sigma)
+        left = float(np.sum(res.w0[res.hold] ** 2))
+        # A second's screen already shows most of its gain (the refinement adds the rest): one far
+        # below the share is not refined at all.
+        _, more = _stage(res, record, config, need_gain=0.5 * SECOND_SHARE * (left - n_hold))
+        if not more or left - more[0].j_hold < SECOND_SHARE * (left - n_hold):
+            break
+        found.append(more[0])
+        explained = explain(explained, more[0])
+    if len(found) > 1:
+        status = "effects found"
+    else:
+        status = "sensor fault" if best.effect in SENSOR_FAULTS else "effect found"
+    return CarFinding(status, best, twins, j0_hold, screened, tuple(found))

@@ -11,51 +11,41 @@ from typing import Any
 
 import numpy as np
 
-from aero_rig_nodes.physics.effects import REGISTRY
-from aero_rig_nodes.physics.effects.car_terms import CAR_TERMS, apply_car_term
-from aero_rig_nodes.physics.effects.on_car import CarEffect
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
 from ..measured import MeasuredRecord
 from ..measured_car import UNITS
-from .car import predict_car
-from .car_refine import CarFinding
-from .car_screen import FIT_FRACTION, SENSOR_FAULTS, sensor_model
-from .residual import noise_sigma
+from .car_refine import CarFinding, explain
+from .car_screen import FIT_FRACTION, CarResidual, Explained
 
 __all__ = ["car_report", "car_summary_text"]
 
 
-def _held_out_rms(record: MeasuredRecord, predicted: dict[str, np.ndarray]) -> dict[str, float]:
+def _held_out_rms(record: MeasuredRecord, res: CarResidual) -> dict[str, float]:
     start = int(FIT_FRACTION * len(record))
-    return {ch: float(np.sqrt(np.mean((record[ch][start:] - model[start:]) ** 2))) for ch, model in predicted.items()}
+    return {ch: float(np.sqrt(np.mean((record[ch][start:] - res.base[start:, j]) ** 2)))
+            for j, ch in enumerate(res.channels)}
+
+
+def _place(r) -> dict[str, Any]:
+    return {"name": r.effect, "where": r.where, "params": dict(r.params)}
 
 
 def car_report(record: MeasuredRecord, config: VehicleConfig, finding: CarFinding) -> dict[str, Any]:
     """The finding and the per-channel table (JSON-ready)."""
-    before = predict_car(record, config)
-    rows_before = _held_out_rms(record, before)
-    best = finding.best
-    if best is None:
-        after = before
-    elif best.effect in SENSOR_FAULTS:       # the car is right; one channel reads it wrong
-        after = dict(before)
-        after[best.where] = sensor_model(best.effect, next(iter(best.params.values())), before[best.where])
-    elif best.effect in CAR_TERMS:            # the car itself changed: an axle's bar, the body
-        after = predict_car(record, apply_car_term(config, best.effect, best.where, next(iter(best.params.values()))))
-    else:
-        after = predict_car(record, config, [CarEffect(REGISTRY[best.effect], best.where, dict(best.params))])
-    rows_after = _held_out_rms(record, after)
-    channels = []
-    for ch, model in before.items():
-        sigma = noise_sigma(record[ch] - model, record.rate_hz)
-        channels.append({"channel": ch, "unit": UNITS[ch], "noise": sigma, "before_rms": rows_before[ch],
-                         "after_rms": rows_after[ch]})
+    before = CarResidual(record, config)
+    explained = Explained()
+    for found in finding.effects:
+        explained = explain(explained, found)
+    after = CarResidual(record, config, explained, sigma=before.sigma) if finding.effects else before
+    rows_before, rows_after = _held_out_rms(record, before), _held_out_rms(record, after)
+    channels = [{"channel": ch, "unit": UNITS[ch], "noise": float(before.sigma[j]), "before_rms": rows_before[ch],
+                 "after_rms": rows_after[ch]} for j, ch in enumerate(before.channels)]
     return {
         "source": record.source, "status": finding.status,
-        "effect": None if best is None else {"name": best.effect, "where": best.where, "params": dict(best.params)},
-        "indistinguishable": [{"name": t.effect, "where": t.where, "params": dict(t.params)}
-                              for t in finding.indistinguishable],
+        "effect": None if finding.best is None else _place(finding.best),
+        "effects": [_place(r) for r in finding.effects],
+        "indistinguishable": [_place(t) for t in finding.indistinguishable],
         "screened": [{"name": c.effect, "where": c.where, "gain_hold": c.gain_hold, "significant": c.significant}
                      for c in finding.screened[:5]],
         "channels": channels,
@@ -65,12 +55,12 @@ def car_report(record: MeasuredRecord, config: VehicleConfig, finding: CarFindin
 
 def car_summary_text(report: dict[str, Any]) -> str:
     """Markdown: the verdict line, then the per-channel table."""
-    effect = report["effect"]
-    if effect is None:
+    if report["effect"] is None:
         lines = [f"**{report['status']}** in {report['source']}"]
     else:
-        params = ", ".join(f"{k} = {v:.6g}" for k, v in effect["params"].items())
-        lines = [f"**{report['status']}**: {effect['name']} at {effect['where']} ({params}) in {report['source']}"]
+        found = "; ".join(f"{e['name']} at {e['where']} ({', '.join(f'{k} = {v:.6g}' for k, v in e['params'].items())})"
+                          for e in report["effects"])
+        lines = [f"**{report['status']}**: {found} in {report['source']}"]
         for twin in report["indistinguishable"]:
             lines.append(f"- indistinguishable in this record: {twin['name']} at {twin['where']}")
     left_out = report["model"]["not_modelled"]

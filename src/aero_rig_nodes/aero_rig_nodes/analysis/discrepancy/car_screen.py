@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 
 from aero_rig_nodes.physics.effects import FORCE_FIELDS, REGISTRY, Effect, Signals, sample_road_velocity
 from aero_rig_nodes.physics.effects.car_terms import CAR_TERMS, apply_car_term, car_term_places
-from aero_rig_nodes.physics.effects.on_car import CarEffectSimulator
+from aero_rig_nodes.physics.effects.on_car import CarEffect, CarEffectSimulator
 from aero_rig_nodes.physics.modal import ModalSimulator
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
@@ -46,7 +46,7 @@ from ..measured_car import car_inputs, model_outputs
 from .residual import noise_sigma
 from .screen import force_matrix, screen_points
 
-__all__ = ["CarCandidate", "CarResidual", "SENSOR_FAULTS", "screen_car", "sensor_model", "term_response", "min_gain", "FIT_FRACTION", "NOT_ON_THE_CAR"]
+__all__ = ["CarCandidate", "CarResidual", "Explained", "SENSOR_FAULTS", "screen_car", "sensor_model", "term_response", "min_gain", "FIT_FRACTION", "NOT_ON_THE_CAR"]
 
 FIT_FRACTION = 0.7
 NOT_ON_THE_CAR = ("guide_friction",)
@@ -83,26 +83,56 @@ def min_gain(n_hold_values: int) -> float:
     return max(25.0, 1e-3 * n_hold_values)
 
 
-class CarResidual:
-    """The nominal car on the record: its outputs, the weighted residual, the force responses."""
+@dataclass(frozen=True)
+class Explained:
+    """What a model already holds beyond the nominal car: effects at corners, changes of the car
+    itself (name, where, value) and misreading sensors (kind, channel, value)."""
 
-    def __init__(self, record: MeasuredRecord, config: VehicleConfig) -> None:
-        self.config, self.dt = config, record.dt_s
+    effects: tuple[CarEffect, ...] = ()
+    car_terms: tuple[tuple[str, str, float], ...] = ()
+    sensors: tuple[tuple[str, str, float], ...] = ()
+
+    @property
+    def labels(self) -> set[str]:
+        return ({ce.label for ce in self.effects} | {f"{n}[{w}]" for n, w, _ in self.car_terms}
+                | {f"{k}[{c}]" for k, c, _ in self.sensors})
+
+
+class CarResidual:
+    """The car (nominal, or with what is ``explained``) on the record: its outputs, the weighted
+    residual, the force responses. ``sigma``: the channels' noise, when an earlier stage has it."""
+
+    def __init__(self, record: MeasuredRecord, config: VehicleConfig, explained: Explained = Explained(),
+                 sigma: NDArray[np.float64] | None = None) -> None:
+        for name, where, value in explained.car_terms:
+            config = apply_car_term(config, name, where, value)
+        self.config, self.dt, self.explained = config, record.dt_s, explained
+        self.effects = list(explained.effects)
         self.inputs = car_inputs(record, config)
         self.road, self.loads = self.inputs.road_m, self.inputs.loader_force_N
         channels = model_outputs(record, config)
-        self.sim = CarEffectSimulator(config, [], self.dt)
+        self.channels = list(channels)
+        self.sim = CarEffectSimulator(config, self.effects, self.dt)
         self.out = self.run(self.sim)
         labels = list(self.out.labels)
-        self.channels = list(channels)
         self.rows = [labels.index(label) for label in channels.values()]
-        residual = np.column_stack([record[ch] - self.out[label] for ch, label in channels.items()])
-        self.sigma = np.array([noise_sigma(residual[:, j], record.rate_hz) for j in range(residual.shape[1])])
+        self.base = self.channels_of(self.out)
+        residual = np.column_stack([record[ch] for ch in channels]) - self.base
+        self.sigma = sigma if sigma is not None else np.array(
+            [noise_sigma(residual[:, j], record.rate_hz) for j in range(residual.shape[1])])
         self.w0 = residual / self.sigma
         n = len(record)
         self.fit = np.arange(n) < int(FIT_FRACTION * n)
         self.hold = ~self.fit
         self._responses: dict[str, ModalSimulator] = {}
+
+    def channels_of(self, result) -> NDArray[np.float64]:
+        """The record's channels (N, m) of a simulation, as the explained sensors read them."""
+        out = np.array(result.outputs[:, self.rows])
+        for kind, channel, value in self.explained.sensors:
+            j = self.channels.index(channel)
+            out[:, j] = sensor_model(kind, value, out[:, j])
+        return out
 
     def run(self, sim: CarEffectSimulator):
         """``sim`` on this record's inputs, as the nominal ran (static start, its velocities and hold)."""
@@ -171,7 +201,7 @@ def _screen_sensors(res: CarResidual) -> list[CarCandidate]:
     for j, channel in enumerate(res.channels):
         w, sigma = res.w0[:, j], res.sigma[j]
         for kind, name in SENSOR_FAULTS.items():
-            reg = (res.out.outputs[:, res.rows[j]] if kind == "sensor_gain" else np.ones(len(w))) / sigma
+            reg = (res.base[:, j] if kind == "sensor_gain" else np.ones(len(w))) / sigma
             theta = float(reg[res.fit] @ w[res.fit] / (reg[res.fit] @ reg[res.fit]))
             gain = lambda m: float(np.sum(w[m] ** 2) - np.sum((w[m] - theta * reg[m]) ** 2))  # noqa: E731
             rows.append(CarCandidate(kind, channel, {name: theta}, gain(res.fit), gain(res.hold),
@@ -181,8 +211,8 @@ def _screen_sensors(res: CarResidual) -> list[CarCandidate]:
 
 def term_response(res: CarResidual, name: str, where: str, value: float) -> NDArray[np.float64]:
     """The weighted channels of the car with a car term at ``value``, minus the nominal's."""
-    out = res.run(CarEffectSimulator(apply_car_term(res.config, name, where, value), [], res.dt)).outputs[:, res.rows]
-    return (out - res.out.outputs[:, res.rows]) / res.sigma
+    sim = CarEffectSimulator(apply_car_term(res.config, name, where, value), res.effects, res.dt)
+    return (res.channels_of(res.run(sim)) - res.base) / res.sigma
 
 
 def _screen_car_terms(res: CarResidual) -> list[CarCandidate]:
@@ -213,4 +243,6 @@ def screen_car(record: MeasuredRecord, config: VehicleConfig, *,
             row = _screen_one(res, effect, corner)
             if row is not None:
                 rows.append(row)
-    return sorted(rows + _screen_car_terms(res) + _screen_sensors(res), key=lambda r: -r.gain_hold)
+    done = res.explained.labels
+    rows = [r for r in rows + _screen_car_terms(res) + _screen_sensors(res) if r.label not in done]
+    return sorted(rows, key=lambda r: -r.gain_hold)
