@@ -15,7 +15,11 @@
 * **Own stalls.** A housekeeping timer sees the node's own wall-clock gaps (the
   process was stopped, or the machine stalled). A gap is reported as ``self_stall``
   (WARN) and listeners are told, so a node does not blame its peers for a silence
-  that was its own (input watchdogs measure from the end of the stall).
+  that was its own (input watchdogs measure from the end of the stall). The supervisor's
+  heartbeat watchdog waits as long again after it (at most ``CATCH_UP_MAX_S``): a node
+  that was stopped for g seconds works through what queued meanwhile for up to about g,
+  and a heartbeat not yet taken then is not the supervisor's silence (seen on a loaded
+  machine: the recorder, stopped past 10,000 ticks, blamed the supervisor 3 s after).
 """
 from __future__ import annotations
 
@@ -42,6 +46,7 @@ RUN_CONTROL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliabili
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
 HOUSEKEEPING_S = 0.1
 STALL_GAP_S = 1.0  # a housekeeping gap this long is the node's own stall, not a slow peer
+CATCH_UP_MAX_S = 10.0  # the longest catch-up after an own stall the heartbeat watchdog allows
 
 
 class RunLink:
@@ -63,6 +68,7 @@ class RunLink:
         self._last_beat = time.monotonic()
         self._last_housekeeping: float | None = None  # the first timer call starts the clock
         self.stall_ended_at = -1e9     # monotonic time the last own stall ended
+        self._catch_up_until = -1e9    # the heartbeat watchdog counts silence from here at the earliest
         self.stall_listeners: list[Callable[[float], None]] = []
         self.lost = False
         node.create_subscription(RunControl, TOPIC_RUN_CONTROL, self._on_control, RUN_CONTROL_QOS)
@@ -112,7 +118,7 @@ class RunLink:
             self._own_stall(gap, now)
         self._say_ready(now)
         if self.timeout_s > 0 and not self.lost and not self.stopped:
-            silent = now - max(self._last_beat, self.stall_ended_at)
+            silent = now - max(self._last_beat, self._catch_up_until)
             if silent >= self.timeout_s:
                 self.lost = True
                 self._events.publish(RigEvent.SEVERITY_FAULT, "supervisor_lost",
@@ -132,6 +138,7 @@ class RunLink:
 
     def _own_stall(self, gap_s: float, now: float) -> None:
         self.stall_ended_at = now
+        self._catch_up_until = now + min(gap_s, CATCH_UP_MAX_S)
         self._events.publish(RigEvent.SEVERITY_WARN, "self_stall",
                              f"{self._node.get_name()} had no CPU for {gap_s:.1f} s (process stopped or machine "
                              "stalled); silences over that gap are its own, not its peers'", value=gap_s,
