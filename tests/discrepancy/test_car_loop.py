@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import functools
 
+import numpy as np
+
 import pytest
 
 from aero_rig_nodes.analysis.discrepancy.car_refine import find_car_effect
@@ -99,3 +101,20 @@ def test_one_effect_is_one_effect_not_it_and_its_remnant():
     for truth in ({"wheel_rate_change": (1, 4000.0)}, {"bump": (2, 0.003, 100000.0)}, {"mass_change_kg": 25.0}):
         f = finding(**truth)
         assert len(f.effects) == 1, (truth, [e.label for e in f.effects])
+
+
+def test_an_effect_outside_the_library_is_an_unexplained_residual_with_its_signature():
+    """A body accelerometer on a bracket with an 18 Hz mount mode (damping ratio 0.05): no
+    effect of the library is that, so none is named; the signature points at the channel and
+    the frequency."""
+    from scipy import signal
+
+    t, channels = f4_record(PARAMS, seconds=SECONDS)
+    wn, zeta = 2 * np.pi * 18.0, 0.05
+    bracket = signal.cont2discrete(([wn ** 2], [1.0, 2 * zeta * wn, wn ** 2]), t[1] - t[0], method="bilinear")
+    b, a = np.ravel(bracket[0]), np.ravel(bracket[1])
+    channels["body_acc_fl_mps2"] = signal.lfilter(b, a, channels["body_acc_fl_mps2"])
+    f = find_car_effect(validate_car(t, channels, "bracket"), CONFIG)
+    assert f.status == "unexplained residual" and not f.effects, (f.status, [e.label for e in f.effects])
+    assert f.signature["channels"][0]["channel"] == "body_acc_fl_mps2"
+    assert f.signature["peak_hz"] == pytest.approx(18.0, abs=2.0)

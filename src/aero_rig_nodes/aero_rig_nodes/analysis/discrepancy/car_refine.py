@@ -28,12 +28,16 @@ from aero_rig_nodes.physics.errors import ParameterError, PhysicsError
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
 from ..measured import MeasuredRecord
+from .residual import spectrum_peak
 from .car_screen import SENSOR_FAULTS, CarCandidate, CarResidual, Explained, screen_car, term_response
 
 __all__ = ["RefinedCandidate", "CarFinding", "refine_car", "find_car_effect", "explain", "MAX_EFFECTS", "REFINE_SHARE", "MAX_REFINED"]
 
 REFINE_SHARE, MAX_REFINED, MAX_EVALUATIONS = 0.3, 4, 40
 MAX_EFFECTS, SECOND_SHARE = 2, 0.5
+# What the found effects must explain of the nominal's held-out excess over the noise to be
+# named: a part of a residual that something outside the library makes is not a finding.
+EXPLAINED_SHARE = 0.9
 
 
 @dataclass(frozen=True)
@@ -54,11 +58,14 @@ class CarFinding:
     """The verdict of the first whole-car pass: the effect and corner that hold, or none."""
 
     status: str             # "no significant effect" | "effect found" | "effects found" | "sensor fault"
+                            # | "unexplained residual"
     best: RefinedCandidate | None
     indistinguishable: tuple[RefinedCandidate, ...]
     j0_hold: float
     screened: tuple[CarCandidate, ...]
     effects: tuple[RefinedCandidate, ...] = ()  # what holds, in the order found (best first)
+    explained_share: float = 0.0               # of the held-out excess over the noise, what they explain
+    signature: dict | None = None              # an unexplained residual's channels and frequency
 
 
 def indistinguishable(n_values: int) -> float:
@@ -210,8 +217,23 @@ def find_car_effect(record: MeasuredRecord, config: VehicleConfig) -> CarFinding
             break
         found.append(more[0])
         explained = explain(explained, more[0])
+    share = (j0_hold - found[-1].j_hold) / max(j0_hold - n_hold, 1e-12)
+    if share < EXPLAINED_SHARE:     # what the library explains is not most of it: no name
+        return CarFinding("unexplained residual", None, (), j0_hold, screened, (), share,
+                          signature(CarResidual(record, config, explained, sigma=res.sigma), record.rate_hz))
     if len(found) > 1:
         status = "effects found"
     else:
         status = "sensor fault" if best.effect in SENSOR_FAULTS else "effect found"
-    return CarFinding(status, best, twins, j0_hold, screened, tuple(found))
+    return CarFinding(status, best, twins, j0_hold, screened, tuple(found), share)
+
+
+def signature(res: CarResidual, rate_hz: float) -> dict:
+    """Where an unexplained residual lives: its channels (held-out excess over the noise, in
+    noise powers, the largest first) and, on the largest, the frequency of its excess power."""
+    excess = np.mean(res.w0[res.hold] ** 2, axis=0) - 1.0
+    order = np.argsort(-excess)[:3]
+    top = int(order[0])
+    peak = spectrum_peak(res.w0[:, top] * res.sigma[top], rate_hz, float(res.sigma[top]))
+    return {"channels": [{"channel": res.channels[j], "excess": float(excess[j])} for j in order],
+            "peak_hz": peak["peak_hz"], "centroid_hz": peak["centroid_hz"]}

@@ -48,6 +48,8 @@ def car_report(record: MeasuredRecord, config: VehicleConfig, finding: CarFindin
         "indistinguishable": [_place(t) for t in finding.indistinguishable],
         "screened": [{"name": c.effect, "where": c.where, "gain_hold": c.gain_hold, "significant": c.significant}
                      for c in finding.screened[:5]],
+        "explained_share": finding.explained_share,
+        "signature": finding.signature,
         "channels": channels,
         "model": {"car": config.name, "linear": True, "not_modelled": list(config.nonlinear)},
     }
@@ -57,6 +59,11 @@ def car_summary_text(report: dict[str, Any]) -> str:
     """Markdown: the verdict line, then the per-channel table."""
     if report["effect"] is None:
         lines = [f"**{report['status']}** in {report['source']}"]
+        sig = report.get("signature")
+        if sig:
+            where = ", ".join(f"{c['channel']} ({c['excess']:.3g} noise powers)" for c in sig["channels"])
+            lines.append(f"- where it lives: {where}; its excess power peaks at {sig['peak_hz']:.3g} Hz "
+                         "(nothing in the library explains most of it: no effect is named)")
     else:
         found = "; ".join(f"{e['name']} at {e['where']} ({', '.join(f'{k} = {v:.6g}' for k, v in e['params'].items())})"
                           for e in report["effects"])
