@@ -1,0 +1,49 @@
+"""Benchmark (not a test): a whole-car 7-post record to a verdict, wall and CPU seconds.
+
+The rig day's record: 70 s at 500 Hz of the F4 (written out in ``tests/support/f4_truth.py``)
+on a random road on the four posts with swinging loaders, at DAQ noise; nominal, and with a
+bump stop at the rear left (the slowest kind: held forces). Prints figures only; timing is
+never asserted (a shared, noisy machine).
+
+    ./rig python tests/bench/bench_car_loop.py [--seconds 70] [--rate-hz 500]
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from aero_rig_nodes.analysis.discrepancy.car_refine import find_car_effect  # noqa: E402
+from aero_rig_nodes.analysis.measured_car import validate_car  # noqa: E402
+from aero_rig_nodes.physics.vehicle import CarParams, VehicleConfig  # noqa: E402
+
+from support.f4_truth import f4_record  # noqa: E402
+
+CASES = {"nominal": {}, "bump stop at RL": {"bump": (2, 0.003, 100000.0)}}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=70.0)
+    parser.add_argument("--rate-hz", type=float, default=500.0)
+    args = parser.parse_args()
+    params = CarParams.named("f4_single_seater")
+    config = VehicleConfig.from_car_params(params)
+    print(f"whole-car pass, F4, {args.seconds:g} s at {args.rate_hz:g} Hz "
+          f"({int(args.seconds * args.rate_hz)} samples, 18 channels)")
+    print("| record | verdict | wall s | CPU s |\n|---|---|---:|---:|")
+    for name, truth in CASES.items():
+        t, channels = f4_record(params, rate_hz=args.rate_hz, seconds=args.seconds, **truth)
+        record = validate_car(t, channels, name)
+        wall, cpu = time.perf_counter(), time.process_time()
+        finding = find_car_effect(record, config)
+        wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+        said = finding.status + "".join(f", {e.label}" for e in finding.effects)
+        print(f"| {name} | {said} | {wall:.1f} | {cpu:.1f} |")
+
+
+if __name__ == "__main__":
+    main()
