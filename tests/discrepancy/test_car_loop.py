@@ -24,7 +24,8 @@ from aero_rig_nodes.physics.vehicle import CarParams, VehicleConfig
 
 from support.f4_truth import f4_record
 
-pytestmark = [pytest.mark.slow, pytest.mark.timeout(300)]
+# One worker for the module: its findings are cached (``finding``) and shared between tests.
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(300), pytest.mark.xdist_group("car_loop")]
 PARAMS = CarParams.named("f4_single_seater")
 CONFIG = VehicleConfig.from_car_params(PARAMS)
 SECONDS = 4.0   # 2,000 samples at 500 Hz: the verdicts below are the same as on 6 s (run here)
