@@ -10,7 +10,8 @@ sqrt(2 n) for n weighted values) are named with it: this record cannot tell them
 
 Stated choices: the candidates refined are the significant ones within ``REFINE_SHARE`` of
 the best screened gain, at most ``MAX_REFINED`` (a screen ranks; it does not decide);
-``least_squares`` with at most ``MAX_EVALUATIONS`` evaluations from the screened values.
+``least_squares`` with at most ``MAX_EVALUATIONS`` evaluations from the screened values, to
+``FIT_TOLERANCE``, each trial simulating the fit part (the record's first samples) only.
 """
 from __future__ import annotations
 
@@ -34,6 +35,10 @@ from .car_screen import SENSOR_FAULTS, CarCandidate, CarResidual, Explained, scr
 __all__ = ["RefinedCandidate", "CarFinding", "refine_car", "find_car_effect", "explain", "MAX_EFFECTS", "REFINE_SHARE", "MAX_REFINED"]
 
 REFINE_SHARE, MAX_REFINED, MAX_EVALUATIONS = 0.3, 4, 40
+# least_squares' relative tolerances on the cost and the step: the noise decides a candidate
+# far above 1e-5 of the cost (scipy's default 1e-8: on an 8 s record with a bump stop the pass
+# took 33.7 CPU-s against 29.0, for the same fit to 1e-7).
+FIT_TOLERANCE = 1e-5
 MAX_EFFECTS, SECOND_SHARE = 2, 0.5
 # What the found effects must explain of the nominal's held-out excess over the noise to be
 # named: a part of a residual that something outside the library makes is not a finding.
@@ -73,9 +78,9 @@ def indistinguishable(n_values: int) -> float:
     return math.sqrt(2.0 * n_values)
 
 
-def _simulate(res: CarResidual, cand: CarEffect) -> np.ndarray:
-    """The record's channels of the car with what is explained and the candidate."""
-    return res.channels_of(res.run(CarEffectSimulator(res.config, res.effects + [cand], res.dt)))
+def _simulate(res: CarResidual, cand: CarEffect, upto: int | None = None) -> np.ndarray:
+    """The record's channels (its first ``upto`` samples) of the car with what is explained and the candidate."""
+    return res.channels_of(res.run(CarEffectSimulator(res.config, res.effects + [cand], res.dt), upto))
 
 
 class _Fit:
@@ -86,6 +91,7 @@ class _Fit:
         self.res, self.effect, self.corner, self.free, self.fixed = res, effect, corner, free, dict(fixed)
         self.base = res.base
         self.fit_rows = np.repeat(res.fit, res.w0.shape[1])
+        self.n_fit = int(res.fit.sum())              # the fit part is the record's first samples
         # Held forces alone at the candidate's corner: the variants go in one batch.
         self.batched = effect.linear_terms(effect.defaults()) is None and not any(
             ce.effect.linear_terms(ce.params) is None for ce in res.effects)
@@ -94,13 +100,15 @@ class _Fit:
         return {**self.fixed, **{p.name: float(v) for p, v in zip(self.free, x)}}
 
     def _weighted(self, model: np.ndarray) -> np.ndarray:
-        return (self.res.w0 - (model - self.base) / self.res.sigma).ravel()
+        n = model.shape[0]
+        return (self.res.w0[:n] - (model - self.base[:n]) / self.res.sigma).ravel()
 
-    def residual(self, x: np.ndarray) -> np.ndarray:
+    def residual(self, x: np.ndarray, upto: int | None = None) -> np.ndarray:
+        """The weighted residual of the record's first ``upto`` samples (all: None)."""
         try:
-            return self._weighted(_simulate(self.res, CarEffect(self.effect, self.corner, self.params(x))))
+            return self._weighted(_simulate(self.res, CarEffect(self.effect, self.corner, self.params(x)), upto))
         except PhysicsError:
-            return np.full(self.res.w0.size, 1e6)      # a diverging car: far from the record
+            return np.full(self.res.w0[:upto].size, 1e6)      # a diverging car: far from the record
 
     def jacobian(self, x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         steps = np.array([p.scale for p in self.free]) * 1e-3
@@ -109,10 +117,10 @@ class _Fit:
         res = self.res
         sim = CarEffectSimulator(res.config, res.effects + [CarEffect(self.effect, self.corner, self.params(x))], res.dt)
         try:
-            outs = res.run_variants(sim, [[self.params(p)] for p in points])
+            outs = res.run_variants(sim, [[self.params(p)] for p in points], upto=self.n_fit)
         except PhysicsError:
             return np.zeros((int(self.fit_rows.sum()), len(x)))
-        r = [self._weighted(res.channels_of(o))[self.fit_rows] for o in outs]
+        r = [self._weighted(res.channels_of(o)) for o in outs]
         return np.column_stack([(r[i + 1] - r[0]) / steps[i] for i in range(len(x))])
 
 
@@ -127,8 +135,10 @@ def refine_car(res: CarResidual, cand: CarCandidate) -> RefinedCandidate:
     x0 = np.clip([start[p.name] for p in free], lo, hi)
     fit = _Fit(res, effect, cand.where, free, {k: v for k, v in start.items() if k not in {p.name for p in free}})
     jac = (lambda x: fit.jacobian(x, lo, hi)) if fit.batched else "2-point"
-    sol = optimize.least_squares(lambda x: fit.residual(x)[fit.fit_rows], x0, jac=jac, bounds=(lo, hi),
-                                 x_scale=np.array([p.scale for p in free]), max_nfev=MAX_EVALUATIONS)
+    # The fit part is the record's beginning: a trial simulates only that far.
+    sol = optimize.least_squares(lambda x: fit.residual(x, fit.n_fit), x0, jac=jac, bounds=(lo, hi),
+                                 x_scale=np.array([p.scale for p in free]), max_nfev=MAX_EVALUATIONS, ftol=FIT_TOLERANCE,
+                                 xtol=FIT_TOLERANCE)
     w = fit.residual(sol.x).reshape(res.w0.shape)
     return RefinedCandidate(cand.effect, cand.where, fit.params(sol.x), float(np.sum(w[res.fit] ** 2)),
                             float(np.sum(w[res.hold] ** 2)))

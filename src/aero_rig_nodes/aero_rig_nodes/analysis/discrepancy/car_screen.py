@@ -134,13 +134,20 @@ class CarResidual:
             out[:, j] = sensor_model(kind, value, out[:, j])
         return out
 
-    def run(self, sim: CarEffectSimulator):
-        """``sim`` on this record's inputs, as the nominal ran (static start, its velocities and hold)."""
-        return sim.run(self.road, self.loads, start="static", road_vel_mps=self.inputs.road_vel_mps,
-                       outputs_at=self.inputs.outputs_at)
+    def _inputs_upto(self, upto: int | None) -> tuple:
+        vel = self.inputs.road_vel_mps
+        return (self.road[:upto], None if self.loads is None else self.loads[:upto],
+                None if vel is None else vel[:upto])
 
-    def run_variants(self, sim: CarEffectSimulator, variants):
-        return sim.run_variants(self.road, self.loads, variants, start="static", road_vel_mps=self.inputs.road_vel_mps,
+    def run(self, sim: CarEffectSimulator, upto: int | None = None):
+        """``sim`` on this record's inputs (its first ``upto`` samples), as the nominal ran
+        (static start, the record's post velocities and output sampling)."""
+        road, loads, vel = self._inputs_upto(upto)
+        return sim.run(road, loads, start="static", road_vel_mps=vel, outputs_at=self.inputs.outputs_at)
+
+    def run_variants(self, sim: CarEffectSimulator, variants, upto: int | None = None):
+        road, loads, vel = self._inputs_upto(upto)
+        return sim.run_variants(road, loads, variants, start="static", road_vel_mps=vel,
                                 outputs_at=self.inputs.outputs_at)
 
     def signals(self, corner: str) -> Signals:
