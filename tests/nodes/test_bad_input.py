@@ -44,13 +44,16 @@ def test_nan_and_out_of_range_posts_are_rejected_and_the_last_valid_road_held(ri
     assert np.all(np.isfinite(y))
     assert np.max(np.abs(y[1:41] - ref[:, 0])) < 1e-12
     assert graph.plant.post_guard.rejected == 3
-    # Reports are rate-limited: the first at once, the rest in one event a second later
-    # whose value is the node's total.
+    # Reports are rate-limited on the wall clock: the first at once, those within a second of
+    # it in one event after, whose value is the node's total. How the three fall into events
+    # depends on the machine (a stall between them gives three events, none gives two); what
+    # must hold either way: every rejection reported once, the first at once, the total last.
     assert graph.spin_until(lambda: any(e.value == 3 for e in _events(graph, "rejected_input")), 10)
     rejected = _events(graph, "rejected_input")
-    assert len(rejected) == 2, [e.text for e in rejected]
+    similar = [int(e.text.split("(+")[1].split(" similar")[0]) if "(+" in e.text else 0 for e in rejected]
+    assert sum(1 + n for n in similar) == 3 and len(rejected) <= 3, [e.text for e in rejected]
     assert "post_state.displacement_m = nan" in rejected[0].text and rejected[0].value == 1
-    assert "post_state.displacement_m = inf" in rejected[1].text and "(+1 similar" in rejected[1].text
+    assert "post_state.displacement_m = inf" in rejected[-1].text and rejected[-1].value == 3
     graph.executor.remove_node(feeder)
     feeder.destroy_node()
 

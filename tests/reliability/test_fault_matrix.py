@@ -13,9 +13,12 @@ plenty; a stray is rejected when it arrives, and its injector is started with th
 waits for RUN, then sends within about a second), so 4 s of test (~3 s of wall here, more
 on a loaded machine, which slows the rig's ticks more than the injector's sleeps) outlast it; the
 recorder stall needs the rig to run on while the recorder is stopped until more ticks have
-passed it than the writers keep for a late reader (10,000, ``nodes.common.TICK_PUBLISH_DEPTH``;
-a shorter stall loses nothing, as designed): stopped from 0.3 s after RUN until the plant is
-at tick 13,000 (watched by the injector, however fast the machine), of a 16 s test.
+passed it than the writers keep for a late reader (their ``history_depth``, 10,000 by default;
+a shorter stall loses nothing, as designed): the row sets 1,000 on every writer and stops the
+recorder from 0.3 s after RUN until the plant is at tick 3,000 (watched by the injector,
+however fast the machine), of a 6 s test. The recorder then has a tenth of the default's
+backlog to work through: at 10,000 a slow machine's recorder took longer than its stop allows
+and stored its own verdict, not the supervisor's.
 """
 from __future__ import annotations
 
@@ -80,6 +83,7 @@ def _injected(run: RigRun) -> None:
 
 
 SHORT = ("test.duration_s:=5.0",)    # a kill or a stop: the run ends when it lands
+SHORT_HISTORY = "history_depth:=1000"  # the writers keep 1,000 ticks for a late reader
 STRAY = ("test.duration_s:=4.0",)    # outlasts an injector that sends at RUN
 
 
@@ -91,6 +95,7 @@ class Row:
     exit_code: int | None = 1        # bringup's; None: bringup itself was killed
     post: tuple[str, ...] = SHORT
     inject: str | None = None        # the stray the injector sends, started with the rig
+    args: tuple[str, ...] = ()       # more bringup arguments (before --post)
 
 
 ROWS = [
@@ -104,8 +109,9 @@ ROWS = [
     Row("kill -9 bag_logger", _signal("bag_logger", signal.SIGKILL, after_s=1.0), "bag_logger exited early (code -9)"),
     Row("SIGSTOP quarter_car_plant for 5 s", _stop_for("quarter_car_plant", 5.0),
         "from /quarter_car_plant"),  # the post, blocked on the plant, names it (not itself)
-    Row("SIGSTOP bag_logger for over 10,000 ticks (recorder stall)", _stop_until_tick("bag_logger", after_s=0.3),
-        "the recorder lost", post=("test.duration_s:=16.0",), inject="ticks:13000"),
+    Row("SIGSTOP bag_logger for over its writers' history (recorder stall)", _stop_until_tick("bag_logger", after_s=0.3),
+        "the recorder lost", post=("test.duration_s:=6.0", SHORT_HISTORY), inject="ticks:3000",
+        args=("--plant", SHORT_HISTORY, "--aero", SHORT_HISTORY)),
     Row("kill -9 the supervisor (bringup)", lambda run: signal_pid(run.proc.pid, signal.SIGKILL),
         "INCOMPLETE: no supervisor ended this run", exit_code=None),
     Row("SIGSTOP the supervisor for 5 s", _stop_for(None, 5.0), "supervisor_stalled"),
@@ -127,7 +133,7 @@ ROWS = [
 @pytest.mark.parametrize("row", ROWS, ids=[r.fault for r in ROWS])
 def test_fault_ends_the_run_failed_with_its_reason_a_readable_bag_and_no_orphan(row: Row, tmp_path):
     bag = tmp_path / "bag"
-    run = RigRun(bag, post=row.post, inject=row.inject)
+    run = RigRun(bag, *row.args, post=row.post, inject=row.inject)
     try:
         run.wait_running()
         row.act(run)

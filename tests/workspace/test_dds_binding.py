@@ -61,7 +61,11 @@ def test_a_node_started_from_the_workspace_setup_alone_listens_on_loopback_only(
     """What a user's shell gets, not what this suite set: an empty environment, the README's
     ``source ros2_ws/install/setup.bash``, a node. Its environment pins discovery to LOCALHOST
     and names the loopback profile, and its receiving sockets bind 127.0.0.1."""
-    domain = int(private_domain_env()["ROS_DOMAIN_ID"])
+    # This worker's in-process domain (10-99): its RTPS ports lie below the kernel's ephemeral
+    # range (32768-), so no send-only socket of the node's can land among them by chance (on a
+    # process-band domain one did: 0.0.0.0:42214, a send socket, read as receiving).
+    domain = int(os.environ["ROS_DOMAIN_ID"])
+    assert 7400 + 250 * domain + 250 < 32768, domain
     setup = PROFILE.parents[1] / "install" / "setup.bash"
     script = f"source {setup} && exec python {HERE / 'publisher_process.py'} /test_binding_setup"
     proc = procs.start(["env", "-i", f"HOME={os.environ['HOME']}", f"ROS_DOMAIN_ID={domain}", "bash", "-c", script])

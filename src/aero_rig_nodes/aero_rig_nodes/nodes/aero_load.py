@@ -41,7 +41,7 @@ from std_msgs.msg import Float64
 
 from aero_rig_nodes.nodes import declarations
 from aero_rig_nodes.nodes.common import (
-    TICK_INPUT_QOS, TICK_PUBLISH_DEPTH, TOPIC_AERO_LOAD, TOPIC_AIR_SPEED, TOPIC_CHASSIS_STATE,
+    TICK_INPUT_QOS, TOPIC_AERO_LOAD, TOPIC_AIR_SPEED, TOPIC_CHASSIS_STATE,
 )
 from aero_rig_nodes.nodes.conversions import CHASSIS, encode_load, tick_time, view_time
 from aero_rig_nodes.nodes.gate import OutputGate
@@ -83,7 +83,7 @@ class AeroLoader(RigNode):
         self.trim_ride_height_m = self.vehicle.trim_ride_height_m
         self.n_body = self.vehicle.config.n_body
 
-        self.pub = self.create_publisher(AeroLoad, TOPIC_AERO_LOAD, TICK_PUBLISH_DEPTH)
+        self.pub = self.create_publisher(AeroLoad, TOPIC_AERO_LOAD, int(p["history_depth"]))
         self.gate = OutputGate(self, self.pub, list(p["wait_for_nodes"]))
         self.guard = InputGuard(TOPIC_CHASSIS_STATE, VEL_FIELDS + ACC_FIELDS + ("heave_m", "pitch_rad", "roll_rad"),
                                 {**{f: p["max_heave_vel_mps"] for f in VEL_FIELDS},

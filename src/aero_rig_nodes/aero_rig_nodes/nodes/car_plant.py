@@ -50,7 +50,7 @@ from rosgraph_msgs.msg import Clock
 
 from aero_rig_nodes.nodes import declarations
 from aero_rig_nodes.nodes.common import (
-    TICK_INPUT_QOS, TICK_PUBLISH_DEPTH, TOPIC_AERO_LOAD, TOPIC_CHASSIS_STATE, TOPIC_CORNER_STATE,
+    TICK_INPUT_QOS, TOPIC_AERO_LOAD, TOPIC_CHASSIS_STATE, TOPIC_CORNER_STATE,
     TOPIC_PLANT_PROGRESS, TOPIC_POST_STATE, TOPIC_RIG_EVENTS,
 )
 from aero_rig_nodes.nodes.conversions import AERO, POST, encode_car_corner, encode_chassis, tick_time, view_time
@@ -86,10 +86,10 @@ class CarPlant(RigNode):
         self.trim_ride_height_m = self.vehicle.trim_ride_height_m
 
         depth = p["queue_depth"]
-        self.pub_chassis = self.create_publisher(ChassisState, TOPIC_CHASSIS_STATE, TICK_PUBLISH_DEPTH)
-        self.pub_corner = self.create_publisher(CornerState, TOPIC_CORNER_STATE, TICK_PUBLISH_DEPTH)
+        self.pub_chassis = self.create_publisher(ChassisState, TOPIC_CHASSIS_STATE, int(p["history_depth"]))
+        self.pub_corner = self.create_publisher(CornerState, TOPIC_CORNER_STATE, int(p["history_depth"]))
         self.pub_clock = self.create_publisher(Clock, "/clock", 10)
-        self.pub_progress = self.create_publisher(ChassisState, TOPIC_PLANT_PROGRESS, TICK_PUBLISH_DEPTH)
+        self.pub_progress = self.create_publisher(ChassisState, TOPIC_PLANT_PROGRESS, int(p["history_depth"]))
         self._progress_sent, self._last_chassis = -1, b""
         self.create_timer(0.05, self._progress_catch_up)
         self.posts = [TickBuffer(depth) for _ in range(self.n_corners)]

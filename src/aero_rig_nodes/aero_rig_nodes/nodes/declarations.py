@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from aero_rig_nodes.bagio.constants import DEFAULT_CHUNK_SIZE
 from aero_rig_nodes.nodes.common import (
-    TOPIC_AERO_LOAD, TOPIC_CHASSIS_STATE, TOPIC_CORNER_STATE, TOPIC_POST_STATE, TOPIC_RIG_EVENTS, ParamSpec,
+    TICK_PUBLISH_DEPTH, TOPIC_AERO_LOAD, TOPIC_CHASSIS_STATE, TOPIC_CORNER_STATE, TOPIC_POST_STATE, TOPIC_RIG_EVENTS,
+    ParamSpec,
 )
 from aero_rig_nodes.physics.vehicle.config import AERO_MODELS
 from aero_rig_nodes.physics.rigtest import TEST_PARAMETERS
@@ -27,6 +28,10 @@ RIG_PARAMS = (
 TEST_PARAMS = tuple(ParamSpec(t.name, t.default, t.description, t.unit, t.low, t.high) for t in TEST_PARAMETERS)
 
 # ---- a wheel post ----------------------------------------------------------------------------
+# Every tick writer's history (posts, plant, loaders): what a stalled recorder can still get.
+HISTORY_DEPTH = ParamSpec("history_depth", TICK_PUBLISH_DEPTH, "ticks each tick topic's writer keeps for a late "
+                          "reader (the recorder): one further behind loses the oldest, which the recorder counts "
+                          "and the verdict names", "", 10, 100000)
 ROAD_POST_PARAMS = RIG_PARAMS[:1] + TEST_PARAMS + (
     ParamSpec("timing", "lockstep", "lockstep (data-driven, deterministic) | realtime (wall clock)"),
     ParamSpec("rate_hz", 1000.0, "post sample rate", "Hz", 1.0, 20000.0),
@@ -43,6 +48,7 @@ ROAD_POST_PARAMS = RIG_PARAMS[:1] + TEST_PARAMS + (
     ParamSpec("wait_for_nodes", ["quarter_car_plant"], "nodes that must subscribe to post_state first"),
     ParamSpec("input_timeout_s", 2.0, "wall time waiting for the plant before an input_timeout fault", "s",
               0.01, 3600.0),
+    HISTORY_DEPTH,
 )
 
 # ---- the car plant ---------------------------------------------------------------------------
@@ -66,6 +72,7 @@ PLANT_PARAMS = (
     ParamSpec("trip_on_lift_off", True, "interlock: trip when a total tyre load < 0"),
     ParamSpec("min_ride_height_m", -1.0, "interlock: a ride height below this is a plank strike (< 0: off)", "m",
               -1.0, 1.0),
+    HISTORY_DEPTH,
 )
 CAR_PLANT_PARAMS = RIG_PARAMS + PLANT_PARAMS
 
@@ -86,6 +93,7 @@ LOADER_PARAMS = (
     ParamSpec("max_heave_vel_mps", 20.0, "reject body velocities beyond +/- this (m/s, rad/s)", "m/s", 0.0, 1000.0),
     ParamSpec("max_heave_acc_mps2", 1e4, "reject body accelerations beyond +/- this (1000 g; rad/s^2)", "m/s^2",
               0.0, 1e7),
+    HISTORY_DEPTH,
 )
 AERO_LOAD_PARAMS = RIG_PARAMS + TEST_PARAMS + LOADER_PARAMS
 

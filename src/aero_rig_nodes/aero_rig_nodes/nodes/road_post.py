@@ -32,7 +32,7 @@ from rclpy.qos import QoSProfile
 
 from aero_rig_nodes.nodes import declarations
 from aero_rig_nodes.nodes.common import (
-    TICK_INPUT_QOS, TICK_PUBLISH_DEPTH, TOPIC_PLANT_PROGRESS, TOPIC_POST_STATE, TOPIC_RIG_EVENTS,
+    TICK_INPUT_QOS, TOPIC_PLANT_PROGRESS, TOPIC_POST_STATE, TOPIC_RIG_EVENTS,
 )
 from aero_rig_nodes.nodes.conversions import CHASSIS, encode_post, tick_time, view_time
 from aero_rig_nodes.nodes import drive  # noqa: F401  (registers the bag reader for replays)
@@ -68,7 +68,7 @@ class RoadPost(RigNode):
         self.n_ticks = int(round(self.test.duration_s / self.dt_s))
         self.actuator = road.PostActuator(self.dt_s, p["stroke_limit_m"], p["velocity_limit_mps"],
                                           p["acceleration_limit_mps2"], p["servo_time_constant_s"])
-        self.pub = self.create_publisher(PostState, TOPIC_POST_STATE, TICK_PUBLISH_DEPTH)
+        self.pub = self.create_publisher(PostState, TOPIC_POST_STATE, int(p["history_depth"]))
         self.gate = OutputGate(self, self.pub, list(p["wait_for_nodes"]))
         self.interlocks = (Interlock("post_stroke", "post displacement [m]", p["interlock_stroke_m"]),
                            Interlock("post_velocity", "post velocity [m/s]", p["interlock_velocity_mps"]))
