@@ -20,6 +20,7 @@ import json
 import os
 import signal
 import sys
+import threading
 from typing import Callable, Sequence
 
 import rclpy
@@ -179,6 +180,30 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
         print(f"error: {err}", file=sys.stderr)
         return 2
     finally:
-        if node is not None:
-            node.destroy_node()
+        if node is not None and not _destroyed_within(node, DESTROY_TIMEOUT_S):
+            # rclpy's destroy_node once blocked for good at exit on a loaded machine (in its type
+            # description service), after the node had stopped and its outputs were out: the
+            # process leaves without it, saying so, rather than be killed as a hung node.
+            print(f"{node.get_name()}: rclpy's destroy_node did not return within {DESTROY_TIMEOUT_S:g} s at "
+                  "exit; leaving without it (the run's work was done)", file=sys.stderr)
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(int(getattr(node, "exit_code", 0)))
         rclpy.try_shutdown()
+
+
+DESTROY_TIMEOUT_S = 3.0
+
+
+def _destroyed_within(node: Node, timeout_s: float) -> bool:
+    """``node.destroy_node()`` on a daemon thread; whether it returned within ``timeout_s``."""
+    done = threading.Event()
+
+    def destroy() -> None:
+        try:
+            node.destroy_node()
+        finally:
+            done.set()
+
+    threading.Thread(target=destroy, name="destroy_node", daemon=True).start()
+    return done.wait(timeout_s)
