@@ -35,6 +35,11 @@ class Lti(NamedTuple):
     def nstates(self) -> int:
         return self.A.shape[0]
 
+    def equilibrium(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The state at rest under constant inputs ``u`` (the first ``u.size`` inputs; 0 = A x + B u)."""
+        u = np.asarray(u, float)
+        return np.linalg.solve(np.asarray(self.A), -np.asarray(self.B)[:, :u.size] @ u)
+
     def to_control(self) -> "control.StateSpace":
         import control
 

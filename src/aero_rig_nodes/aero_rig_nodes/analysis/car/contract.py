@@ -26,32 +26,26 @@ import numpy as np
 
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 from aero_rig_nodes.physics.vehicle.loader import CarAeroLoads
-from aero_rig_nodes.physics.vehicle.statespace import plant_lti
+from aero_rig_nodes.physics.vehicle.statics import trim_outputs
 
 from ..measured import MeasuredRecord
 from ..measured_car import CORNERS, LOADERS, validate_car
 from .record import CarRecord
 
-__all__ = ["contract_from_car_record", "trim_offsets"]
+__all__ = ["contract_from_car_record", "loader_trim_N"]
 
 
-def trim_offsets(config: VehicleConfig, dt_s: float) -> dict[str, float]:
-    """The linear car's outputs at its trim equilibrium, from the zero: its static response to
-    the loaders' trim loads (none for a car without loaders' aero)."""
-    lti = plant_lti(config, added_mass=False)
-    inputs = list(lti.input_labels)
-    trim = CarAeroLoads(config, dt_s).trim_N if np.any(config.trim_downforce_N) else np.zeros(len(config.loader_names))
-    u = np.zeros(len(inputs))
-    for j, name in enumerate(config.loader_names):
-        u[inputs.index(f"loader_force_change_N[{name}]")] = trim[j]
-    x = np.linalg.solve(lti.A, -lti.B @ u)
-    return dict(zip(lti.output_labels, lti.C @ x + lti.D @ u))
+def loader_trim_N(config: VehicleConfig, dt_s: float) -> np.ndarray:
+    """The loaders' trim loads the run's plant was trimmed under (none without loaders' aero)."""
+    if not np.any(config.trim_downforce_N):
+        return np.zeros(len(config.loader_names))
+    return CarAeroLoads(config, dt_s).trim_N
 
 
 def contract_from_car_record(rec: CarRecord, config: VehicleConfig) -> MeasuredRecord:
     """The bag's record as a 7-post contract record (module docstring). ``config``: the car the
     nodes ran (``VehicleConfig.with_aero`` of the run's aero model)."""
-    offsets = trim_offsets(config, rec.dt_s)
+    offsets = trim_outputs(config, loader_trim_N(config, rec.dt_s))
     names = config.corner_names
     acc = np.column_stack([rec.chassis[f] for f in ("heave_acc_mps2", "pitch_acc_radps2", "roll_acc_radps2")])
     channels: dict[str, np.ndarray] = {}

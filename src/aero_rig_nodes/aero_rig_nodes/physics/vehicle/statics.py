@@ -20,8 +20,10 @@ from ..errors import PhysicsError
 from .config import VehicleConfig
 from .geometry import body_row
 from .mechanics import body_force_matrix, stiffness_matrix
+from .statespace import plant_lti
 
-__all__ = ["StaticState", "static_load_vector", "static_tire_load_N", "static_state", "platform_at_speed"]
+__all__ = ["StaticState", "static_load_vector", "static_tire_load_N", "static_state", "platform_at_speed",
+           "trim_outputs"]
 
 
 class StaticState(NamedTuple):
@@ -49,6 +51,20 @@ def static_tire_load_N(config: VehicleConfig) -> NDArray[np.float64]:
     aero stiffness), load = k_tyre (0 - z_unsprung)."""
     x = np.linalg.solve(stiffness_matrix(config), static_load_vector(config))
     return -config.tire_stiffness_Npm * x[config.n_body:]
+
+
+def trim_outputs(config: VehicleConfig, trim_load_N: NDArray[np.float64]) -> dict[str, float]:
+    """The plant's outputs at trim measured from the rig's zero (the car under gravity alone,
+    posts at zero, no loader force): the linear car's static response to the loaders' trim
+    loads ``trim_load_N`` (one per loader). Deviations from trim plus these are deviations
+    from the zero: the 7-post measured-data contract's."""
+    lti = plant_lti(config, added_mass=False)
+    inputs = list(lti.input_labels)
+    u = np.zeros(len(inputs))
+    for j, name in enumerate(config.loader_names):
+        u[inputs.index(f"loader_force_change_N[{name}]")] = trim_load_N[j]
+    x = lti.equilibrium(u)
+    return dict(zip(lti.output_labels, lti.C @ x + lti.D @ u))
 
 
 def static_state(config: VehicleConfig) -> StaticState:
