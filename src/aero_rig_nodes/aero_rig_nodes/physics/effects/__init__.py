@@ -22,5 +22,7 @@ __all__, __getattr__, __dir__ = lazy_exports(__name__, {
     "simulate": ("EffectSimulator", "run_batch", "scheme_error", "substeps_for_mass"),
     "truth_car": ("TruthQuarterCar",),
     "on_car": ("CarEffect", "CarEffectSimulator", "CarSimResult", "car_with_effects"),
+    "placed": ("PlacedEffects",),
+    "truth_full_car": ("TruthFullCar",),
     "car_terms": ("CAR_TERMS", "CarTerm", "apply_car_term", "car_term_places"),
 })

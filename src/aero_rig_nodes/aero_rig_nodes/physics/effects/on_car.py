@@ -43,8 +43,8 @@ from .holds import sample_road_velocity
 from .simulate import substeps_for_mass
 from .stepping import held_forces
 
-__all__ = ["CarEffect", "CarEffectSimulator", "CarSimResult", "car_with_effects", "CAR_STIFFNESS_STEP",
-           "CAR_MAX_SUBSTEPS"]
+__all__ = ["CarEffect", "CarEffectSimulator", "CarSimResult", "car_with_effects", "car_substeps",
+           "CAR_STIFFNESS_STEP", "CAR_MAX_SUBSTEPS"]
 
 # omega h per sub-step for a held stiffness on a wheel (the one-corner rule's 0.3 is too coarse
 # here: a 100 kN/m bump stop on the F4's rear wheel at 500 Hz, one sub-step, was fitted 5 % soft
@@ -108,10 +108,21 @@ def _apply_masses(config: VehicleConfig, placed: Sequence[tuple[CarEffect, Linea
     return config.with_(unsprung_mass_kg=unsprung, body_mass_matrix=body)
 
 
-def car_with_effects(config: VehicleConfig, effects: Sequence[CarEffect]) -> tuple[Lti, list[CarEffect]]:
-    """The loader-driven car (no wing apparent mass: still air) with the linear effects folded
-    in, inputs ``road_m[c]``, ``loader_force_change_N[l]``, ``road_vel_mps[c]``, then the five
-    forces of every corner (``<field>[c]``); and the nonlinear effects left to hold."""
+def car_substeps(config: VehicleConfig, nonlinear: Sequence[CarEffect], dt_s: float) -> int:
+    """Sub-steps per tick for the held nonlinear effects (each on its corner's wheel mass; 1 without any)."""
+    return min(CAR_MAX_SUBSTEPS, max(
+        [substeps_for_mass(float(config.unsprung_mass_kg[_corner_index(config, ce.corner)]),
+                           [(ce.effect, ce.params)], dt_s, stiffness_step=CAR_STIFFNESS_STEP)
+         for ce in nonlinear] or [1]))
+
+
+def car_with_effects(config: VehicleConfig, effects: Sequence[CarEffect], *, added_mass: bool = False
+                     ) -> tuple[Lti, list[CarEffect]]:
+    """The loader-driven car (default without the wings' apparent mass: still air) with the
+    linear effects folded in, inputs ``road_m[c]``, ``loader_force_change_N[l]``,
+    ``road_vel_mps[c]``, then the five forces of every corner (``<field>[c]``); and the
+    nonlinear effects left to hold. ``added_mass``: the plant node's car (the wings' apparent
+    mass in its mass matrix, their circulatory force from the loaders)."""
     linear, nonlinear = [], []
     for ce in effects:
         _corner_index(config, ce.corner)
@@ -126,7 +137,7 @@ def car_with_effects(config: VehicleConfig, effects: Sequence[CarEffect]) -> tup
         else:
             linear.append((ce, terms))
     config = _apply_masses(config, linear)
-    lti = plant_lti(config, added_mass=False, corner_forces=True)
+    lti = plant_lti(config, added_mass=added_mass, corner_forces=True)
     n_drive = 2 * config.n_corners + len(config.loader_names)
     a, b, c, d = (np.array(m, float) for m in (lti.A, lti.B, lti.C, lti.D))
     columns = {name: force_columns(lti, name) for name in config.corner_names}
@@ -155,10 +166,7 @@ class CarEffectSimulator:
         self.config, self.dt_s = config, float(dt_s)
         self.sysc, self.nonlinear = car_with_effects(config, effects)
         self.labels = tuple(self.sysc.output_labels)
-        self.substeps = int(substeps) if substeps else min(CAR_MAX_SUBSTEPS, max(
-            [substeps_for_mass(float(config.unsprung_mass_kg[_corner_index(config, ce.corner)]),
-                               [(ce.effect, ce.params)], self.dt_s, stiffness_step=CAR_STIFFNESS_STEP)
-             for ce in self.nonlinear] or [1]))
+        self.substeps = int(substeps) if substeps else car_substeps(config, self.nonlinear, self.dt_s)
         if self.substeps < 1:
             raise ParameterError(f"substeps = {substeps!r}: must be >= 1")
         self._n_drive = 2 * config.n_corners + len(config.loader_names)
@@ -240,8 +248,7 @@ class CarEffectSimulator:
             raise ParameterError(f"start = {start!r}: must be 'rest' or 'static'")
         if start == "static" and road_vel_mps is None:   # at rest before: the first difference is 0
             u[0, nd - self.config.n_corners:] = 0.0
-        x0 = (np.linalg.solve(np.asarray(self.sysc.A), -np.asarray(self.sysc.B)[:, :nd] @ self._rest(u))
-              if start == "static" else np.zeros(self._ad.shape[0]))
+        x0 = self.sysc.equilibrium(self._rest(u)) if start == "static" else np.zeros(self._ad.shape[0])
         return u, x0
 
     def _rest(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
