@@ -57,6 +57,8 @@ PLANT_PARAMS = (
     ParamSpec("rate_hz", 1000.0, "tick rate", "Hz", 1.0, 20000.0),
     ParamSpec("aero_enabled", True, "wait for and apply the aero loaders' forces (false: aero_model none)"),
     ParamSpec("nonlinear", False, "step the car with its nonlinear corner forces (car.nonlinear.*)"),
+    ParamSpec("car_effects_file", "", "seven_post truth mode: a car_effects YAML of effects at named corners and "
+              "car terms the car has beyond car.* (physics.effects.placed; empty: none)"),
     ParamSpec("wait_for_nodes", ["aero_load"], "nodes that must subscribe to chassis_state before tick 0"),
     ParamSpec("wait_for_corner_readers", [""], "nodes that must subscribe to corner_state before tick 0 (the recorder)"),
     ParamSpec("input_timeout_s", 2.0, "wall time without an awaited input before a fault event", "s", 0.01, 3600.0),

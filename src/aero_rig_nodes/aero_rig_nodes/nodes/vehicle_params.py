@@ -17,6 +17,7 @@ from rclpy.node import Node
 
 from aero_rig_nodes.nodes.common import NodeConfigError, ParamSpec, declare, declare_effects, declare_rig_params
 from aero_rig_nodes.nodes.declarations import RIG_PARAMS, RIGS
+from aero_rig_nodes.physics.errors import ParameterError
 from aero_rig_nodes.physics.vehicle.config import AERO_MODELS, VehicleConfig
 from aero_rig_nodes.physics.vehicle.params import CarParams
 
@@ -43,7 +44,7 @@ class Vehicle:
     rig: str
     config: VehicleConfig
     params: Any                 # RigParams (quarter car) or CarParams (seven post)
-    effects: Any = None         # quarter car truth mode: a non-empty EffectSet
+    effects: Any = None         # truth mode: the quarter car's EffectSet, the full car's PlacedEffects (non-empty)
     aero_model: str = "transient"   # AERO_MODELS: what ``config`` was built with
 
     @property
@@ -53,6 +54,15 @@ class Vehicle:
 
     def plant(self, dt_s: float, *, nonlinear: bool = False):
         """The plant node's model: truth car, nonlinear car or the exact linear car."""
+        if self.effects and self.rig == "seven_post":
+            from aero_rig_nodes.physics.effects.truth_full_car import TruthFullCar
+
+            if nonlinear:
+                raise NodeConfigError("parameter nonlinear = true with car_effects_file: the truth car is the linear "
+                                      "car with its effects (put the nonlinear parts in the effects file)")
+            trim = self.loader_trim_N(dt_s) if np.any(self.config.trim_downforce_N) else np.zeros(
+                len(self.config.loader_names))
+            return TruthFullCar(self.config, self.effects, dt_s, trim)
         if self.effects:
             from aero_rig_nodes.physics.effects.truth_car import TruthCar
 
@@ -100,7 +110,13 @@ def _built(rig: str, params, model: str, effects=None) -> Vehicle:
     if rig == "quarter_car":
         config = VehicleConfig.from_rig_params(params, wing=model != "none").with_aero(model)
         return Vehicle(rig, config, params, effects, model)
-    return Vehicle(rig, VehicleConfig.from_car_params(params).with_aero(model), params, aero_model=model)
+    config = VehicleConfig.from_car_params(params).with_aero(model)
+    if effects:
+        try:
+            effects.on(config)            # every corner and axle named is the car's
+        except ParameterError as err:
+            raise NodeConfigError(f"parameter car_effects_file: {err}") from err
+    return Vehicle(rig, config, params, effects, model)
 
 
 def car_param_specs(default: CarParams | None = None) -> list[ParamSpec]:
@@ -134,7 +150,23 @@ def declare_vehicle(node: Node, *, aero: bool = True, effects: bool = False) -> 
     if model not in AERO_MODELS:
         raise NodeConfigError(f"parameter aero_model = {model!r}: must be one of {', '.join(AERO_MODELS)}")
     if rig == "quarter_car":
+        if node.settings.get("car_effects_file"):
+            raise NodeConfigError("parameter car_effects_file: the full car's truth mode (rig seven_post); the "
+                                  "quarter car's is effects.*")
         rp = declare_rig_params(node)
         found = declare_effects(node) if effects else None
         return _built(rig, rp, model, found if found else None)
-    return _built(rig, declare_car_params(node), model)
+    return _built(rig, declare_car_params(node), model, _placed_effects(node.settings.get("car_effects_file", "")))
+
+
+def _placed_effects(path: str):
+    """The full car's truth mode: its effects file, read and validated (None without one)."""
+    if not path:
+        return None
+    from aero_rig_nodes.physics.effects.placed import PlacedEffects
+
+    try:
+        placed = PlacedEffects.from_yaml(path)
+    except ParameterError as err:
+        raise NodeConfigError(f"parameter car_effects_file = {path!r}: {err}") from err
+    return placed or None
