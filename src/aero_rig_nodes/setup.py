@@ -20,6 +20,7 @@ EXECUTABLES = {
     "demo": "aero_rig_nodes.cli.demo:main",
     "track_replay": "aero_rig_nodes.cli.track_replay:main",
     "study": "aero_rig_nodes.cli.study:main",
+    "rig_loop": "aero_rig_nodes.cli.rig_loop:main",
 }
 
 setup(

@@ -41,7 +41,7 @@ from ..physics.vehicle.config import VehicleConfig
 from .measured import MeasuredDataError, MeasuredRecord, check_samples, read_table
 
 __all__ = ["CORNERS", "POSTS", "POST_VELOCITIES", "LOADERS", "CarInputs", "OUTPUT_CHANNELS", "load_car_csv", "validate_car", "car_inputs",
-           "model_outputs", "write_car_csv"]
+           "model_outputs", "write_car_csv", "DAQ_NOISE", "with_daq_noise"]
 
 CORNERS = ("fl", "fr", "rl", "rr")
 AXLES = ("front", "rear")
@@ -99,6 +99,27 @@ def write_car_csv(record: MeasuredRecord, path: str | Path) -> None:
     names = [n for n in ALLOWED[1:] if record.has(n)]
     table = np.column_stack([record.time_s] + [record.channels[n] for n in names])
     np.savetxt(path, table, delimiter=",", header=",".join(["time_s"] + names), comments="", fmt="%.17g")
+
+
+# A 7-post rig DAQ's white noise by channel unit (assumed, typical of the transducers: wheel
+# travel and ride heights 20 um from potentiometers and lasers, tyre and loader loads 3 N from
+# load cells, accelerations 0.05 m/s^2). An emulated rig's bag is exact: read through these,
+# its record is held to a real rig's standard of evidence.
+DAQ_NOISE = {"m": 20e-6, "N": 3.0, "mps2": 0.05}
+
+
+def with_daq_noise(record: MeasuredRecord, seed: int, levels: dict[str, float] = DAQ_NOISE) -> MeasuredRecord:
+    """The record as a DAQ reads it: seeded white noise on every output and loader channel at
+    ``levels`` (by unit); the posts' displacements and velocities are left exact (the rig's
+    own servo feedback, as the model is driven by them)."""
+    rng = np.random.default_rng(seed)
+    noisy = {}
+    for name, values in record.channels.items():
+        unit = _unit(name)
+        noisy[name] = values + levels[unit] * rng.standard_normal(values.size) if (
+            name in OUTPUT_CHANNELS or name in LOADERS) else values
+    meta = {**record.meta, "daq_noise": {**levels, "seed": seed}}
+    return MeasuredRecord(record.time_s, noisy, record.source, meta)
 
 
 def _car_corner(config: VehicleConfig, corner: str) -> str:

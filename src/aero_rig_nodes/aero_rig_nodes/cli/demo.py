@@ -88,17 +88,17 @@ def quarter_car_runs(sweep_s: float) -> list[Run]:
             Run("aero", "with the wing", post)]
 
 
-def record_run(run: Run, bag: Path, args: argparse.Namespace) -> None:
+def record_run(run: Run, bag: Path, args: argparse.Namespace, prog: str = "demo") -> None:
     argv = ["ros2", "run", "aero_rig_nodes", "bringup", "--bag", str(bag), "--rate-hz", f"{args.rate_hz:g}",
             "--timeout", f"{args.timeout_s:g}", *run.argv]
     t0 = time.monotonic()
-    Progress.from_args("demo", args).phase(f"{run.title} -> {bag} (bringup, nine processes or three)")
+    Progress.from_args(prog, args).phase(f"{run.title} -> {bag} (bringup, nine processes or three)")
     done = subprocess.run(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     if done.returncode != 0:
         print(done.stdout[-4000:], file=sys.stderr)
         raise DemoFailed(f"bring-up {run.title} failed (exit {done.returncode}): {_last_error(done.stdout)}")
     verdict = [line for line in done.stdout.splitlines() if line.startswith("[bringup]")]  # its last: the verdict
-    print(f"[demo]   {verdict[-1].split('] ', 1)[-1] if verdict else 'done'} "
+    print(f"[{prog}]   {verdict[-1].split('] ', 1)[-1] if verdict else 'done'} "
           f"({time.monotonic() - t0:.1f} s wall)", flush=True)
 
 

@@ -64,6 +64,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--zero-unknown", metavar="COLUMNS", default="",
                    help="comma-separated record columns whose zero is not the contract's (e.g. sprung_m,"
                         "unsprung_m): a constant offset is fitted for those alone")
+    p.add_argument("--outputs-at", choices=("sample", "previous"),
+                   help="with --car: when a record's tyre loads, accelerations and ride heights were taken: "
+                        "'sample', with the inputs of their own sample (a DAQ's; a CSV's default), or "
+                        "'previous', as the left limits of a rig plant's tick (a rig bag's, and rig_loop's record.csv)")
     p.add_argument("--allow-failed-run", dest="allow_failed", action="store_true",
                    help="analyse a rig bag whose run did not pass (the report then says so at the top)")
     add_progress_arguments(p)
@@ -112,6 +116,8 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.car:
         return _run_car(args)
+    if args.outputs_at:
+        raise ValueError("--outputs-at: an option of the whole-car pass (--car)")
     rig, base = (load_model(args.nominal) if args.nominal else (RigParams.paper(), None))
     progress = Progress.from_args("discrepancy", args)
 
@@ -193,8 +199,12 @@ def _run_car(args: argparse.Namespace) -> int:
             raise ValueError(f"{path}: the plant ran its nonlinear car; the whole-car pass models the linear one")
         config = config.with_aero(str(bag.meta.get("aero_model") or "transient"))
         record = contract_from_car_record(bag, config)
+        if args.outputs_at and args.outputs_at != record.meta["outputs_at"]:
+            raise ValueError(f"--outputs-at {args.outputs_at}: a rig bag's outputs are its plant's left limits "
+                             "('previous')")
     else:
         record = load_car_csv(path)
+        record.meta["outputs_at"] = args.outputs_at or "sample"
     progress(f"{record.source}: {len(record)} samples at {record.rate_hz:g} Hz; screening every effect at "
              f"every corner of {config.name}")
     report = car_report(record, config, find_car_effect(record, config))

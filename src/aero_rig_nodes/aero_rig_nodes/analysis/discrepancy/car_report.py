@@ -7,18 +7,18 @@ so "after" at the noise is a residual explained.
 """
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
-from ..measured import MeasuredRecord
-from ..measured_car import UNITS
+from ..measured import MeasuredDataError, MeasuredRecord
+from ..measured_car import DAQ_NOISE, OUTPUT_CHANNELS, UNITS
 from .car_refine import CarFinding, explain
 from .car_screen import FIT_FRACTION, CarResidual, Explained
 
-__all__ = ["car_report", "car_summary_text"]
+__all__ = ["car_report", "car_summary_text", "rerun_table", "rerun_text"]
 
 
 def _held_out_rms(record: MeasuredRecord, res: CarResidual) -> dict[str, float]:
@@ -81,4 +81,33 @@ def car_summary_text(report: dict[str, Any]) -> str:
         ratio = row["after_rms"] / row["noise"] if row["noise"] > 0 else float("inf")
         lines.append(f"| {row['channel']} | {row['unit']} | {row['noise']:.3g} | {row['before_rms']:.3g} | "
                      f"{row['after_rms']:.3g} | {ratio:.2f} |")
+    return "\n".join(lines) + "\n"
+
+
+def rerun_table(truth: MeasuredRecord, reruns: Mapping[str, MeasuredRecord]) -> list[dict[str, Any]]:
+    """The loop closed on the rig: per output channel of ``truth`` (the rig's record of the car
+    as it is), the RMS of its difference from each re-run of the same test (``reruns``: e.g. the
+    nominal car and the corrected one, same rate and ticks), and the DAQ noise of that channel."""
+    rows = []
+    for name, rerun in reruns.items():
+        if len(rerun) != len(truth) or abs(rerun.dt_s - truth.dt_s) > 1e-12:
+            raise MeasuredDataError(f"{rerun.source}: {len(rerun)} samples at {rerun.rate_hz:g} Hz, the record "
+                                    f"{len(truth)} at {truth.rate_hz:g} Hz: not a re-run of the same test ({name})")
+    for ch in (c for c in OUTPUT_CHANNELS if truth.has(c) and all(r.has(c) for r in reruns.values())):
+        row: dict[str, Any] = {"channel": ch, "unit": UNITS[ch], "daq_noise": DAQ_NOISE[ch.rsplit("_", 1)[1]]}
+        for name, rerun in reruns.items():
+            row[name] = float(np.sqrt(np.mean((truth[ch] - rerun[ch]) ** 2)))
+        rows.append(row)
+    return rows
+
+
+def rerun_text(rows: list[dict[str, Any]], names: tuple[str, str] = ("nominal", "corrected")) -> str:
+    """Markdown: the rig's record against the re-runs, channel by channel."""
+    before, after = names
+    lines = [f"| channel | unit | DAQ noise | rig - {before} | rig - {after} | {after} / {before} |",
+             "|---|---|---:|---:|---:|---:|"]
+    for r in rows:
+        share = r[after] / r[before] if r[before] > 0 else float("nan")
+        lines.append(f"| {r['channel']} | {r['unit']} | {r['daq_noise']:.3g} | {r[before]:.3g} | {r[after]:.3g} | "
+                     f"{share:.3f} |")
     return "\n".join(lines) + "\n"
