@@ -8,7 +8,8 @@ the front right is a spring error at the front right, fitted within 2 %, the res
 at the noise; a bump stop at the rear left (3 mm gap, 100 kN/m) is a bump stop at the rear
 left, its gap within 5 % and its rate within 10 %, not the progressive spring that also
 screens well there; a damper potentiometer reading 5 % high and a ride-height laser 0.3 mm
-off are sensor faults on those channels, no physics named.
+off are sensor faults on those channels, no physics named; a chassis that twists between
+its axles (outside the library) is an unexplained residual, nothing named.
 """
 from __future__ import annotations
 
@@ -119,3 +120,13 @@ def test_an_effect_outside_the_library_is_an_unexplained_residual_with_its_signa
     assert f.status == "unexplained residual" and not f.effects, (f.status, [e.label for e in f.effects])
     assert f.signature["channels"][0]["channel"] == "body_acc_fl_mps2"
     assert f.signature["peak_hz"] == pytest.approx(18.0, abs=2.0)
+
+
+@pytest.mark.parametrize("stiffness_Nm_per_deg", [3000.0, 30000.0])
+def test_a_chassis_that_twists_between_its_axles_is_unexplained_never_a_wrong_name(stiffness_Nm_per_deg):
+    """The written-out F4 with a torsionally compliant chassis (front and rear halves rolling
+    apart against a torsion spring; not a term of the library or the project's car): nothing
+    is named, even where a softer anti-roll bar might explain part of it."""
+    f = finding(torsion_Nmprad=stiffness_Nm_per_deg * 180.0 / np.pi)
+    assert f.status == "unexplained residual" and not f.effects, (f.status, [e.label for e in f.effects])
+    assert f.signature["channels"][0]["channel"].endswith(("_fl_mps2", "_fr_mps2", "_rl_mps2", "_rr_mps2"))

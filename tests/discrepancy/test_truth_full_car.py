@@ -104,3 +104,14 @@ def test_a_placed_effects_file_round_trips_and_bad_entries_are_named(tmp_path):
     (tmp_path / "bad.yaml").write_text("car_effects: [1, 2]\nother: 3\n")
     with pytest.raises(ParameterError, match="one key"):
         PlacedEffects.from_yaml(tmp_path / "bad.yaml")
+
+
+def test_the_packaged_hidden_effects_file_places_on_the_f4():
+    from aero_rig_nodes.physics.vehicle.params import config_path
+
+    placed = PlacedEffects.from_yaml(config_path("f4_hidden_effects.yaml"))
+    assert placed.labels == ("bump_stop[RL]", "spring_error[FR]")
+    cfg = VehicleConfig.from_car_params(PARAMS)
+    trim = trim_outputs(cfg, CarAeroLoads(cfg, 2e-3).trim_N)
+    gap = placed.effects[0].params["gap_m"]
+    assert 0.0 < gap - trim["suspension_compression_m[RL]"] < 0.003    # free at trim, engaged by the road

@@ -23,11 +23,19 @@ CORNERS = ("fl", "fr", "rl", "rr")
 class F4Equations:
     def __init__(self, p: CarParams, dt_s: float, bump: tuple[int, float, float] = (0, 1.0, 0.0), *,
                  wheel_rate_change: tuple[int, float] = (0, 0.0), bar_rate_change: tuple[int, float] = (0, 0.0),
-                 mass_change_kg: float = 0.0) -> None:
+                 mass_change_kg: float = 0.0, damper_rate_change: tuple[int, float] = (0, 0.0),
+                 tire_rate_change: tuple[int, float] = (0, 0.0), unsprung_mass_change: tuple[int, float] = (0, 0.0),
+                 torsion_Nmprad: float | None = None) -> None:
         """``bump``: (corner, gap m, rate N/m) of a bump stop; ``wheel_rate_change``: (corner, N/m)
         added to that corner's wheel rate (a spring the nominal does not know); ``bar_rate_change``:
         (axle 0 front / 1 rear, N/m of wheel-travel difference) added to that bar; ``mass_change_kg``
-        added to the sprung mass at the CG."""
+        added to the sprung mass at the CG; ``damper_rate_change``, ``tire_rate_change``,
+        ``unsprung_mass_change``: (corner, N s/m | N/m | kg) added at that corner (the damper at
+        the wheel). ``torsion_Nmprad``: the chassis twists between the axles with this torsional
+        stiffness (none: rigid). The body's roll is then two rotations, the front half's (the
+        front corners and loaders) and the rear half's, joined by the torsion spring; the roll
+        inertia is split between them as the sprung mass is (front share b / wheelbase): an
+        assumption of the test, which the project's car does not model."""
         ch, fa, ra = p.chassis, p.front_axle, p.rear_axle
         a, b = ch.cg_to_front_axle_m, ch.cg_to_rear_axle_m
         axles = [fa, fa, ra, ra]
@@ -51,14 +59,27 @@ class F4Equations:
         axle, dk_bar = bar_rate_change
         self.bar[axle] = (self.bar[axle][0], self.bar[axle][1], self.bar[axle][2] + dk_bar)
         self.m += mass_change_kg
+        self.c[damper_rate_change[0]] += damper_rate_change[1]
+        self.kt[tire_rate_change[0]] += tire_rate_change[1]
+        self.mu[unsprung_mass_change[0]] += unsprung_mass_change[1]
+        self.torsion = torsion_Nmprad
+        self.nq = 7 if torsion_Nmprad is None else 8     # z, theta, phi (front), 4 wheels [, phi rear]
+        self.front_share = b / (a + b)
 
     def heights(self, body, x, y):
         return body[0] - x * body[1] + y * body[2]
 
+    def corner_heights(self, q):
+        """The body at the four corners (the rear ones roll with the rear half when it twists)."""
+        h = self.heights(q, self.x, self.y)
+        if self.torsion is not None:
+            h = h + np.array([0.0, 0.0, 1.0, 1.0]) * self.y * (q[7] - q[2])
+        return h
+
     def suspension_force(self, q, v):
         """Up on the body, down on the wheel, per corner [N]; and the compressions."""
-        s = q[3:] - self.heights(q, self.x, self.y)
-        sv = v[3:] - self.heights(v, self.x, self.y)
+        s = q[3:7] - self.corner_heights(q)
+        sv = v[3:7] - self.corner_heights(v)
         f = self.k * s + self.c * sv
         for left, right, kb in self.bar:
             f[left] += kb * (s[left] - s[right])
@@ -68,28 +89,37 @@ class F4Equations:
         return f, s
 
     def tyre_force(self, state, road, road_vel):
-        return self.kt * (road - state[3:7]) + self.ct * (road_vel - state[10:])
+        return self.kt * (road - state[3:7]) + self.ct * (road_vel - state[self.nq + 3:self.nq + 7])
 
     def rates(self, state, road, road_vel, loads):
-        q, v = state[:7], state[7:]
+        nq = self.nq
+        q, v = state[:nq], state[nq:]
         f, _ = self.suspension_force(q, v)
         tyre = self.tyre_force(state, road, road_vel)
-        acc = np.empty(7)
+        acc = np.empty(nq)
         acc[0] = (f.sum() - loads.sum()) / self.m
         acc[1] = ((-self.x * f).sum() + (self.loader_x * loads).sum()) / self.iyy
-        acc[2] = ((self.y * f).sum() - (self.loader_y * loads).sum()) / self.ixx
-        acc[3:] = (-f + tyre) / self.mu
+        roll = self.y * f
+        loader_roll = self.loader_y * loads
+        if self.torsion is None:
+            acc[2] = (roll.sum() - loader_roll.sum()) / self.ixx
+        else:
+            twist = self.torsion * (q[2] - q[7])
+            acc[2] = (roll[:2].sum() - loader_roll[:2].sum() - twist) / (self.front_share * self.ixx)
+            acc[7] = (roll[2:].sum() - loader_roll[2:].sum() + twist) / ((1.0 - self.front_share) * self.ixx)
+        acc[3:7] = (-f + tyre) / self.mu
         return np.concatenate([v, acc])
 
     def static_state(self, road, loads):
         """At rest under constant inputs: the forces balance (solved by Newton on the rates,
         exact in one step while the bump stop stays off)."""
-        x = np.zeros(14)
+        nq = self.nq
+        x = np.zeros(2 * nq)
         for _ in range(3):
-            r0 = self.rates(x, road, np.zeros(4), loads)[7:]
-            jac = np.column_stack([(self.rates(x + 1e-6 * e, road, np.zeros(4), loads)[7:] - r0) / 1e-6
-                                   for e in np.eye(14)[:7]])
-            x[:7] -= np.linalg.solve(jac, r0)
+            r0 = self.rates(x, road, np.zeros(4), loads)[nq:]
+            jac = np.column_stack([(self.rates(x + 1e-6 * e, road, np.zeros(4), loads)[nq:] - r0) / 1e-6
+                                   for e in np.eye(2 * nq)[:nq]])
+            x[:nq] -= np.linalg.solve(jac, r0)
         return x
 
     def road_velocity(self, road):
@@ -99,8 +129,8 @@ class F4Equations:
         """States at t_k (RK4, inputs held over each sample), from rest at the zero or ``x0``."""
         h = self.dt / per_sample
         road_vel = self.road_velocity(road) if x0 is not None else np.diff(road, axis=0, prepend=0.0) / self.dt
-        x = np.zeros(14) if x0 is None else np.array(x0, float)
-        out = np.empty((len(road), 14))
+        x = np.zeros(2 * self.nq) if x0 is None else np.array(x0, float)
+        out = np.empty((len(road), 2 * self.nq))
         for k in range(len(road)):
             out[k] = x
             args = (road[k], road_vel[k], loads[k])
@@ -116,14 +146,16 @@ class F4Equations:
         """The 7-post contract's output channels of the run (noise-free)."""
         road_vel = self.road_velocity(road)
         out = {}
-        acc = np.array([self.rates(x, r, rv, ld)[7:] for x, r, rv, ld in zip(states, road, road_vel, loads)])
+        nq = self.nq
+        acc = np.array([self.rates(x, r, rv, ld)[nq:] for x, r, rv, ld in zip(states, road, road_vel, loads)])
+        body_q = np.array([self.corner_heights(q) for q in states[:, :nq]])
+        body_a = np.array([self.corner_heights(a) for a in acc])
         for i, c in enumerate(CORNERS):
-            body = self.heights(states[:, :3].T, self.x[i], self.y[i])
-            out[f"damper_{c}_m"] = states[:, 3 + i] - body
+            out[f"damper_{c}_m"] = states[:, 3 + i] - body_q[:, i]
             out[f"tire_load_{c}_N"] = self.kt[i] * (road[:, i] - states[:, 3 + i]) + self.ct[i] * (
-                road_vel[:, i] - states[:, 10 + i])
+                road_vel[:, i] - states[:, nq + 3 + i])
             out[f"hub_acc_{c}_mps2"] = acc[:, 3 + i]
-            out[f"body_acc_{c}_mps2"] = self.heights(acc[:, :3].T, self.x[i], self.y[i])
+            out[f"body_acc_{c}_mps2"] = body_a[:, i]
         for j, axle in enumerate(("front", "rear")):
             out[f"{axle}_ride_height_m"] = (self.heights(states[:, :3].T, self.axle_x[j], 0.0)
                                             - road[:, 2 * j:2 * j + 2].mean(axis=1))

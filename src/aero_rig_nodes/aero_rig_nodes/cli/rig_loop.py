@@ -34,9 +34,9 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 from aero_rig_nodes.cli.demo import DemoFailed, Run, record_run  # noqa: E402  (after the environment)
 from aero_rig_nodes.cli.progress import Progress, add_progress_arguments  # noqa: E402
 
-# Default test: a class B road at the car's trim speed, 12 s at 500 Hz: every post on its own
+# Default test: a class B road at the car's trim speed, 8 s at 500 Hz: every post on its own
 # wheel track (heave, pitch, roll and warp all in it), the loaders following the body.
-DEFAULT_TEST = "road random road_class=B speed_mps=50 duration_s=12 taper_s=0.5 seed=3"
+DEFAULT_TEST = "road random road_class=B speed_mps=50 duration_s=8 taper_s=0.5 seed=3"
 DEFAULT_RATE_HZ = 500.0
 
 

@@ -227,7 +227,15 @@ def find_car_effect(record: MeasuredRecord, config: VehicleConfig) -> CarFinding
             break
         found.append(more[0])
         explained = explain(explained, more[0])
-    share = (j0_hold - found[-1].j_hold) / max(j0_hold - n_hold, 1e-12)
+    j_left = found[-1].j_hold
+    if len(found) > 1:
+        found = _backfit(record, config, found, res.sigma)
+        best, explained = found[0], Explained()
+        for f in found:
+            explained = explain(explained, f)
+        whole = CarResidual(record, config, explained, sigma=res.sigma)
+        j_left = float(np.sum(whole.w0[whole.hold] ** 2))
+    share = (j0_hold - j_left) / max(j0_hold - n_hold, 1e-12)
     if share < EXPLAINED_SHARE:     # what the library explains is not most of it: no name
         return CarFinding("unexplained residual", None, (), j0_hold, screened, (), share,
                           signature(CarResidual(record, config, explained, sigma=res.sigma), record.rate_hz))
@@ -236,6 +244,25 @@ def find_car_effect(record: MeasuredRecord, config: VehicleConfig) -> CarFinding
     else:
         status = "sensor fault" if best.effect in SENSOR_FAULTS else "effect found"
     return CarFinding(status, best, twins, j0_hold, screened, tuple(found), share)
+
+
+def _backfit(record: MeasuredRecord, config: VehicleConfig, found: Sequence[RefinedCandidate],
+             sigma: np.ndarray) -> list[RefinedCandidate]:
+    """Each found effect refitted with the others in the model, in the order found (one pass):
+    the first was fitted while the second's residual was still in the record (a spring 8 kN/m
+    stiffer beside a bump stop on a rig record came out 2.6 % high, its channels' residual at
+    1.5 times the noise; refitted, within the noise)."""
+    out = list(found)
+    for i, f in enumerate(out):
+        if f.effect in SENSOR_FAULTS:            # a sensor's fit is exact and linear: nothing to refit
+            continue
+        others = Explained()
+        for g in out[:i] + out[i + 1:]:
+            others = explain(others, g)
+        res = CarResidual(record, config, others, sigma=sigma)
+        j0_fit, j0_hold = float(np.sum(res.w0[res.fit] ** 2)), float(np.sum(res.w0[res.hold] ** 2))
+        out[i] = _refined(res, CarCandidate(f.effect, f.where, dict(f.params), 0.0, 0.0, True), j0_fit, j0_hold)
+    return out
 
 
 def signature(res: CarResidual, rate_hz: float) -> dict:
