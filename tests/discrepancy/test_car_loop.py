@@ -91,6 +91,18 @@ def test_a_term_of_the_whole_car_is_found_where_it_acts(truth, label, param, val
     assert not f.indistinguishable
 
 
+@pytest.mark.parametrize("truth, label, param, value", [
+    ({"damper_rate_change": (2, 600.0)}, "damper_error[RL]", "delta_Nspm", 600.0),
+    ({"tire_rate_change": (0, 30000.0)}, "tire_stiffness_error[FL]", "delta_Npm", 30000.0),
+    ({"unsprung_mass_change": (1, 3.0)}, "unsprung_mass_error[FR]", "delta_kg", 3.0),
+])
+def test_a_damper_tyre_or_wheel_mass_change_is_found_at_its_corner(truth, label, param, value):
+    f = finding(**truth)
+    assert f.status == "effect found" and f.best.label == label, (f.best, f.screened[:3])
+    assert f.best.params[param] == pytest.approx(value, rel=0.02)
+    assert not f.indistinguishable
+
+
 def test_two_effects_at_two_corners_are_both_found_where_they_sit():
     f = finding(bump=(2, 0.003, 100000.0), wheel_rate_change=(1, 4000.0))   # RL stop, FR spring
     assert f.status == "effects found", [e.label for e in f.effects]
