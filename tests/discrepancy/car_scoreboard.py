@@ -9,8 +9,9 @@ a misreading sensor, two effects, or something the library does not hold (the ch
 twisting between its axles; a body accelerometer on a resonant bracket). The loop
 (``analysis.discrepancy.car_refine.find_car_effect``, the nominal F4) gives its verdict; one
 markdown row per record: the truth, the verdict, what was named with its parameters against
-the truth, and whether that is right ("yes": the truth named at its place and nothing else;
-out-of-library truths: "unexplained residual" or nothing named; "WRONG" otherwise).
+the truth, whether that is right ("yes": the truth named at its place and nothing else;
+out-of-library truths: "unexplained residual" or nothing named; "WRONG" otherwise), and
+whether the truth's parameters lie inside the reported 99 % intervals.
 Rows are printed as they finish (progress on stderr); the table is in docs/discrepancy.md.
 """
 from __future__ import annotations
@@ -30,6 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from support.f4_truth import f4_record  # noqa: E402
 
 from aero_rig_nodes.analysis.discrepancy.car_refine import find_car_effect  # noqa: E402
+from aero_rig_nodes.analysis.discrepancy.car_report import interval  # noqa: E402
 from aero_rig_nodes.analysis.measured_car import validate_car  # noqa: E402
 from aero_rig_nodes.physics.vehicle import CarParams, VehicleConfig  # noqa: E402
 
@@ -107,15 +109,20 @@ def verdict_row(case: Case, finding, seconds: float) -> dict:
         right = "yes" if finding.status == "no significant effect" else "WRONG"
     else:
         right = "yes" if set(found) == set(case.expected) else "WRONG"
-    parts = []
-    for label, params in found.items():
-        want = case.expected.get(label, {}) if isinstance(case.expected, dict) else {}
+    parts, inside = [], []
+    for e in finding.effects:
+        want = case.expected.get(e.label, {}) if isinstance(case.expected, dict) else {}
         vals = ", ".join(f"{k} {v:.4g}" + (f" ({100 * (v / want[k] - 1):+.1f} %)" if want.get(k) else "")
-                         for k, v in params.items())
-        parts.append(f"{label}: {vals}")
+                         for k, v in e.params.items())
+        parts.append(f"{e.label}: {vals}")
+        for k, se in e.stderr.items():
+            if k in want:
+                lo, hi = interval(e.params[k], se)
+                inside.append(lo <= want[k] <= hi)
     twins = [t.label for t in finding.indistinguishable]
     return {"record": case.name, "truth": case.truth_text, "status": finding.status, "found": "; ".join(parts) or "-",
             "indistinguishable": twins, "right": right, "seconds": seconds,
+            "in_interval": ("-" if not inside else "yes" if all(inside) else f"{sum(inside)} of {len(inside)}"),
             "signature": finding.signature}
 
 
@@ -145,7 +152,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     params = CarParams.named("f4_single_seater")
     config = VehicleConfig.from_car_params(params)
-    print("| record | truth | verdict | named (vs truth) | right | loop s |\n|---|---|---|---|---|---:|", flush=True)
+    print("| record | truth | verdict | named (vs truth) | right | truth in 99 % interval | loop s |\n"
+          "|---|---|---|---|---|---|---:|", flush=True)
     rows = []
     for case in chosen:
         print(f"[car_scoreboard] {case.name} ...", file=sys.stderr, flush=True)
@@ -153,12 +161,13 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(row)
         twins = f" (indistinguishable: {', '.join(row['indistinguishable'])})" if row["indistinguishable"] else ""
         print(f"| {row['record']} | {row['truth']} | {row['status']} | {row['found']}{twins} | {row['right']} | "
-              f"{row['seconds']:.1f} |", flush=True)
+              f"{row['in_interval']} | {row['seconds']:.1f} |", flush=True)
     right = sum(r["right"] == "yes" for r in rows)
-    print(f"\n{right} of {len(rows)} right")
+    covered = sum(r["in_interval"] in ("yes", "-") for r in rows)
+    print(f"\n{right} of {len(rows)} right; the truth inside the 99 % intervals on {covered} of {len(rows)}")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2, default=float))
-    return 0 if right == len(rows) else 1
+    return 0 if right == covered == len(rows) else 1
 
 
 if __name__ == "__main__":

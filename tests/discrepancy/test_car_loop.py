@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from aero_rig_nodes.analysis.discrepancy.car_refine import find_car_effect
+from aero_rig_nodes.analysis.discrepancy.car_report import interval
 from aero_rig_nodes.analysis.measured_car import validate_car
 from aero_rig_nodes.physics.vehicle import CarParams, VehicleConfig
 
@@ -42,6 +43,12 @@ def finding(sensor: tuple[str, str, float] | None = None, **truth):
     return find_car_effect(validate_car(t, channels, f"f4 truth {truth} {sensor}"), CONFIG)
 
 
+def within(found, param: str, truth: float) -> bool:
+    """The truth inside the found parameter's reported 99 % interval."""
+    lo, hi = interval(found.params[param], found.stderr[param])
+    return lo <= truth <= hi
+
+
 def test_a_nominal_record_is_no_significant_effect():
     f = finding()
     assert f.status == "no significant effect", [c.label for c in f.screened[:3]]
@@ -52,6 +59,7 @@ def test_a_stiffer_spring_at_one_corner_is_found_at_that_corner():
     f = finding(wheel_rate_change=(1, 4000.0))                # FR
     assert f.status == "effect found" and f.best.label == "spring_error[FR]", f.best
     assert f.best.params["delta_Npm"] == pytest.approx(4000.0, rel=0.02)
+    assert within(f.best, "delta_Npm", 4000.0)
     assert not f.indistinguishable
     nominal = finding().j0_hold                               # the noise's own held-out sum of squares
     assert f.best.j_hold < 1.05 * nominal, (f.best.j_hold, nominal)
@@ -62,6 +70,7 @@ def test_a_bump_stop_at_one_corner_is_a_bump_stop_at_that_corner():
     assert f.status == "effect found" and f.best.label == "bump_stop[RL]", (f.best, f.indistinguishable)
     assert f.best.params["gap_m"] == pytest.approx(0.003, rel=0.05)
     assert f.best.params["stiffness_Npm"] == pytest.approx(100000.0, rel=0.10)
+    assert within(f.best, "gap_m", 0.003) and within(f.best, "stiffness_Npm", 100000.0)
     assert not f.indistinguishable
     assert f.best.j_hold < 0.05 * f.j0_hold                   # the residual the stop made, 95 % gone
     assert {c.where for c in f.screened[:3]} == {"RL"}       # the screen already points at the corner
@@ -75,6 +84,7 @@ def test_a_misreading_sensor_is_a_sensor_fault_on_its_channel_not_physics(sensor
     f = finding(sensor)
     assert f.status == "sensor fault" and f.best.label == f"{fault}[{sensor[0]}]", (f.best, f.screened[:3])
     assert f.best.params[param] == pytest.approx(sensor[2], rel=0.05)
+    assert within(f.best, param, sensor[2])
     assert not f.indistinguishable
 
 
@@ -88,6 +98,7 @@ def test_a_term_of_the_whole_car_is_found_where_it_acts(truth, label, param, val
     f = finding(**truth)
     assert f.status == "effect found" and f.best.label == label, (f.best, f.screened[:3])
     assert f.best.params[param] == pytest.approx(value, rel=0.03)
+    assert within(f.best, param, value)
     assert not f.indistinguishable
 
 
@@ -100,6 +111,7 @@ def test_a_damper_tyre_or_wheel_mass_change_is_found_at_its_corner(truth, label,
     f = finding(**truth)
     assert f.status == "effect found" and f.best.label == label, (f.best, f.screened[:3])
     assert f.best.params[param] == pytest.approx(value, rel=0.02)
+    assert within(f.best, param, value)
     assert not f.indistinguishable
 
 

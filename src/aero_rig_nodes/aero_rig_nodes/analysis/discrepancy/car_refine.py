@@ -16,7 +16,7 @@ the best screened gain, at most ``MAX_REFINED`` (a screen ranks; it does not dec
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -29,7 +29,8 @@ from aero_rig_nodes.physics.errors import ParameterError, PhysicsError
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
 from ..measured import MeasuredRecord
-from .residual import spectrum_peak
+from .refine import standard_errors
+from .residual import autocorrelation, spectrum_peak
 from .car_screen import SENSOR_FAULTS, CarCandidate, CarResidual, Explained, screen_car, term_response
 
 __all__ = ["RefinedCandidate", "CarFinding", "refine_car", "find_car_effect", "explain", "MAX_EFFECTS", "REFINE_SHARE", "MAX_REFINED"]
@@ -52,6 +53,7 @@ class RefinedCandidate:
     params: Mapping[str, float]
     j_fit: float
     j_hold: float
+    stderr: Mapping[str, float] = field(default_factory=dict)   # each fitted parameter's standard error
 
     @property
     def label(self) -> str:
@@ -140,8 +142,9 @@ def refine_car(res: CarResidual, cand: CarCandidate) -> RefinedCandidate:
                                  x_scale=np.array([p.scale for p in free]), max_nfev=MAX_EVALUATIONS, ftol=FIT_TOLERANCE,
                                  xtol=FIT_TOLERANCE)
     w = fit.residual(sol.x).reshape(res.w0.shape)
+    se = _stderr(sol, hi - lo, w[res.fit], [p.name for p in free])
     return RefinedCandidate(cand.effect, cand.where, fit.params(sol.x), float(np.sum(w[res.fit] ** 2)),
-                            float(np.sum(w[res.hold] ** 2)))
+                            float(np.sum(w[res.hold] ** 2)), se)
 
 
 def refine_car_term(res: CarResidual, cand: CarCandidate) -> RefinedCandidate:
@@ -158,13 +161,36 @@ def refine_car_term(res: CarResidual, cand: CarCandidate) -> RefinedCandidate:
     sol = optimize.least_squares(lambda x: weighted(x)[fit_rows], x0, bounds=([term.lower], [term.upper]),
                                  x_scale=[term.scale], max_nfev=MAX_EVALUATIONS)
     w = weighted(sol.x).reshape(res.w0.shape)
+    se = _stderr(sol, np.array([term.upper - term.lower]), w[res.fit], [term.parameter])
     return RefinedCandidate(cand.effect, cand.where, {term.parameter: float(sol.x[0])},
-                            float(np.sum(w[res.fit] ** 2)), float(np.sum(w[res.hold] ** 2)))
+                            float(np.sum(w[res.fit] ** 2)), float(np.sum(w[res.hold] ** 2)), se)
+
+
+def _stderr(sol: optimize.OptimizeResult, span: np.ndarray, w_fit: np.ndarray, names: Sequence[str]
+            ) -> dict[str, float]:
+    """Standard errors from the fit's Jacobian (the one-corner loop's rule: J^T J in units of the
+    parameters' ranges, the residual's variance per value), inflated by the fit residual's
+    correlation (Bartlett, 1 + 2 sum rho_k over 50 lags, weighted by each channel's power)."""
+    infl = [1.0 + 2.0 * float(np.sum(autocorrelation(w_fit[:, i], 50))) for i in range(w_fit.shape[1])]
+    inflation = max(1.0, float(np.average(infl, weights=np.sum(w_fit ** 2, axis=0) + 1e-12)))
+    se = standard_errors(sol, span, max(w_fit.size - len(names), 1), inflation)
+    return {n: float(v) for n, v in zip(names, se)}
+
+
+def _sensor_stderr(res: CarResidual, cand: CarCandidate) -> dict[str, float]:
+    """A sensor fault is linear in its one parameter: its weighted residual's slope is the
+    channel as modelled (a gain) or 1 (an offset), over the channel's noise."""
+    j = res.channels.index(cand.where)
+    slope = (res.base[res.fit, j] if cand.effect == "sensor_gain" else np.ones(int(res.fit.sum()))) / res.sigma[j]
+    r = res.w0[res.fit, j] - slope * next(iter(cand.params.values()))
+    infl = max(1.0, 1.0 + 2.0 * float(np.sum(autocorrelation(r, 50))))
+    var = float(np.mean(r ** 2)) * infl / float(np.sum(slope ** 2))
+    return {SENSOR_FAULTS[cand.effect]: math.sqrt(var)}
 
 
 def _refined(res: CarResidual, cand: CarCandidate, j0_fit: float, j0_hold: float) -> RefinedCandidate:
     if cand.is_sensor:
-        return _as_refined(cand, j0_fit, j0_hold)
+        return replace(_as_refined(cand, j0_fit, j0_hold), stderr=_sensor_stderr(res, cand))
     return refine_car_term(res, cand) if cand.is_car_term else refine_car(res, cand)
 
 

@@ -7,6 +7,7 @@ so "after" at the noise is a residual explained.
 """
 from __future__ import annotations
 
+import math
 from typing import Any, Mapping
 
 import numpy as np
@@ -17,8 +18,9 @@ from ..measured import MeasuredDataError, MeasuredRecord
 from ..measured_car import DAQ_NOISE, OUTPUT_CHANNELS, UNITS
 from .car_refine import CarFinding, explain
 from .car_screen import FIT_FRACTION, CarResidual, Explained
+from .report import CI_Z
 
-__all__ = ["car_report", "car_summary_text", "rerun_table", "rerun_text"]
+__all__ = ["car_report", "car_summary_text", "rerun_table", "rerun_text", "interval", "CAR_MODEL_PRECISION"]
 
 
 def _held_out_rms(record: MeasuredRecord, res: CarResidual) -> dict[str, float]:
@@ -27,8 +29,23 @@ def _held_out_rms(record: MeasuredRecord, res: CarResidual) -> dict[str, float]:
             for j, ch in enumerate(res.channels)}
 
 
+# The whole car's own precision, relative to a parameter, against the F4 written out for the
+# tests (tests/discrepancy/car_scoreboard.py, 4 s records): fits off by up to 1.5 % where the
+# statistical s.e. alone is 0.3 % (a bump stop's gap: its held force sub-stepped; a ballast
+# mass, 1.1 %: the loaders' load-cell noise enters the model as an input). The 99 % interval
+# adds it to the s.e., as the one-corner loop adds its own (``report.MODEL_PRECISION``).
+CAR_MODEL_PRECISION = 0.01
+
+
+def interval(value: float, se: float) -> list[float]:
+    """99 % interval: the s.e. and ``CAR_MODEL_PRECISION`` combined."""
+    half = CI_Z * math.hypot(se, CAR_MODEL_PRECISION * abs(value))
+    return [value - half, value + half]
+
+
 def _place(r) -> dict[str, Any]:
-    return {"name": r.effect, "where": r.where, "params": dict(r.params)}
+    return {"name": r.effect, "where": r.where, "params": dict(r.params), "stderr": dict(r.stderr),
+            "ci99": {k: interval(r.params[k], se) for k, se in r.stderr.items()}}
 
 
 def car_report(record: MeasuredRecord, config: VehicleConfig, finding: CarFinding) -> dict[str, Any]:
@@ -55,6 +72,11 @@ def car_report(record: MeasuredRecord, config: VehicleConfig, finding: CarFindin
     }
 
 
+def _value(entry: dict[str, Any], key: str) -> str:
+    v, ci = entry["params"][key], entry.get("ci99", {}).get(key)
+    return f"{key} = {v:.6g}" + (f" [{ci[0]:.4g}, {ci[1]:.4g}]" if ci else "")
+
+
 def car_summary_text(report: dict[str, Any]) -> str:
     """Markdown: the verdict line, then the per-channel table."""
     if report["effect"] is None:
@@ -65,9 +87,10 @@ def car_summary_text(report: dict[str, Any]) -> str:
             lines.append(f"- where it lives: {where}; its excess power peaks at {sig['peak_hz']:.3g} Hz "
                          "(nothing in the library explains most of it: no effect is named)")
     else:
-        found = "; ".join(f"{e['name']} at {e['where']} ({', '.join(f'{k} = {v:.6g}' for k, v in e['params'].items())})"
+        found = "; ".join(f"{e['name']} at {e['where']} ({', '.join(_value(e, k) for k in e['params'])})"
                           for e in report["effects"])
-        lines = [f"**{report['status']}**: {found} in {report['source']}"]
+        lines = [f"**{report['status']}**: {found} in {report['source']}", "- [99 % intervals: the fit's standard "
+                 f"error and the model's precision, {100 * CAR_MODEL_PRECISION:g} %, combined]"]
         for twin in report["indistinguishable"]:
             lines.append(f"- indistinguishable in this record: {twin['name']} at {twin['where']}")
     left_out = report["model"]["not_modelled"]

@@ -50,7 +50,7 @@ def _set_from(free: list[_Free], x: NDArray[np.float64], start: EffectSet) -> Ef
     return out
 
 
-def _standard_errors(sol: optimize.OptimizeResult, span: NDArray[np.float64], dof: int,
+def standard_errors(sol: optimize.OptimizeResult, span: NDArray[np.float64], dof: int,
                      inflation: float) -> NDArray[np.float64]:
     """Standard errors of the fitted parameters from the fit's Jacobian (inf if singular).
 
@@ -123,7 +123,7 @@ def refine(problem: Problem, start: EffectSet, *, window_s: float = 8.0, max_nfe
     j_fit, j_hold = problem.costs(out)
     infl = problem.inflation(out)
     dof = max(fit.sum() * problem.n_noisy - len(free), 1)
-    se = _standard_errors(sol, hi - lo, dof, infl)
+    se = standard_errors(sol, hi - lo, dof, infl)
     stderr: dict[str, dict[str, float]] = {}
     for f, s in zip(free, se):
         stderr.setdefault(f.effect, {})[f.param] = float(s)
