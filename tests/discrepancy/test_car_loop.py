@@ -49,10 +49,16 @@ def within(found, param: str, truth: float) -> bool:
     return lo <= truth <= hi
 
 
-def test_a_nominal_record_is_no_significant_effect():
-    f = finding()
-    assert f.status == "no significant effect", [c.label for c in f.screened[:3]]
-    assert f.best is None and not any(c.significant for c in f.screened)
+@pytest.mark.parametrize("seed", [7, 8, 9])
+def test_a_nominal_record_is_no_significant_effect(seed):
+    """Nothing found: no candidate significant (seed 7), or only terms below the practical
+    resolution (seeds 8, 9: a bump stop whose whole effect is under a tenth of every channel's
+    noise; the load cells' noise, driving the model, colours the residual the screen sees)."""
+    f = finding(seed=seed)
+    assert f.status in ("no significant effect", "negligible effect"), (f.status, [e.label for e in f.effects])
+    assert f.best is None and not f.effects
+    if seed == 7:
+        assert f.status == "no significant effect" and not any(c.significant for c in f.screened)
 
 
 def test_a_stiffer_spring_at_one_corner_is_found_at_that_corner():
@@ -113,6 +119,16 @@ def test_a_damper_tyre_or_wheel_mass_change_is_found_at_its_corner(truth, label,
     assert f.best.params[param] == pytest.approx(value, rel=0.02)
     assert within(f.best, param, value)
     assert not f.indistinguishable
+
+
+def test_a_term_below_the_practical_resolution_is_negligible_not_found():
+    """A spring 10 N/m stiffer at FR (0.02 % of its wheel rate) is held by the record (its
+    fit passes the significance test) but is reported as negligible: nothing is found, and
+    nothing goes into a corrected model."""
+    f = finding(wheel_rate_change=(1, 10.0))
+    assert f.status == "negligible effect" and not f.effects, (f.status, [e.label for e in f.effects])
+    assert [e.label for e in f.negligible] == ["spring_error[FR]"]
+    assert abs(f.negligible[0].params["delta_Npm"]) < 1e-3 * CONFIG.wheel_rate_Npm[1]
 
 
 def test_two_effects_at_two_corners_are_both_found_where_they_sit():

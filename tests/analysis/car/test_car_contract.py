@@ -101,5 +101,7 @@ def test_discrepancy_takes_a_seven_post_bag_with_the_car_file(tmp_path, capsys):
     assert main([str(bag), "--car", str(config_path("f4_single_seater.yaml")), "--quiet"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("**effect found**: damper_error at RR (delta_Nspm = "), out[:300]
-    value = float(out.split("delta_Nspm = ")[1].split(")")[0])
-    assert value == pytest.approx(800.0, rel=0.1)
+    value, ci = out.split("delta_Nspm = ")[1].split(")")[0].split(" ", 1)
+    assert float(value) == pytest.approx(800.0, rel=0.1)
+    lo, hi = (float(v) for v in ci.strip("[]").split(", "))
+    assert lo <= 800.0 <= hi                                  # the 99 % interval holds the truth

@@ -29,11 +29,13 @@ from aero_rig_nodes.physics.errors import ParameterError, PhysicsError
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
 from ..measured import MeasuredRecord
+from .car_resolution import NEGLIGIBLE_SHARE, below_resolution
 from .refine import standard_errors
 from .residual import autocorrelation, spectrum_peak
 from .car_screen import SENSOR_FAULTS, CarCandidate, CarResidual, Explained, screen_car, term_response
 
-__all__ = ["RefinedCandidate", "CarFinding", "refine_car", "find_car_effect", "explain", "MAX_EFFECTS", "REFINE_SHARE", "MAX_REFINED"]
+__all__ = ["RefinedCandidate", "CarFinding", "refine_car", "find_car_effect", "explain", "channel_change", "MAX_EFFECTS",
+           "REFINE_SHARE", "MAX_REFINED", "NEGLIGIBLE_SHARE"]
 
 REFINE_SHARE, MAX_REFINED, MAX_EVALUATIONS = 0.3, 4, 40
 # least_squares' relative tolerances on the cost and the step: the noise decides a candidate
@@ -44,6 +46,10 @@ MAX_EFFECTS, SECOND_SHARE = 2, 0.5
 # What the found effects must explain of the nominal's held-out excess over the noise to be
 # named: a part of a residual that something outside the library makes is not a finding.
 EXPLAINED_SHARE = 0.9
+# ... unless what they leave is within this many standard deviations of the noise's own sum
+# of squares (sqrt(2 n) for n weighted values) above the noise floor (``car_noise``): nominal
+# F4 records leave 8-260 there (seeds 7-9, sqrt(2 n) = 147), an accelerometer bracket 10^6.
+UNEXPLAINED_SPREADS = 3.0
 
 
 @dataclass(frozen=True)
@@ -65,7 +71,7 @@ class CarFinding:
     """The verdict of the first whole-car pass: the effect and corner that hold, or none."""
 
     status: str             # "no significant effect" | "effect found" | "effects found" | "sensor fault"
-                            # | "unexplained residual"
+                            # | "unexplained residual" | "negligible effect"
     best: RefinedCandidate | None
     indistinguishable: tuple[RefinedCandidate, ...]
     j0_hold: float
@@ -73,6 +79,7 @@ class CarFinding:
     effects: tuple[RefinedCandidate, ...] = ()  # what holds, in the order found (best first)
     explained_share: float = 0.0               # of the held-out excess over the noise, what they explain
     signature: dict | None = None              # an unexplained residual's channels and frequency
+    negligible: tuple[RefinedCandidate, ...] = ()  # held, but below the practical resolution (car_resolution)
 
 
 def indistinguishable(n_values: int) -> float:
@@ -236,6 +243,7 @@ def find_car_effect(record: MeasuredRecord, config: VehicleConfig) -> CarFinding
     first (its fit's last percent) is not a second effect."""
     res = CarResidual(record, config)
     n_hold = int(res.hold.sum()) * res.w0.shape[1]
+    floor = float(np.sum(res.floor)) * int(res.hold.sum())     # what a perfect model leaves held out
     screened, refined = _stage(res, record, config)
     j0_hold = float(np.sum(res.w0[res.hold] ** 2))
     if not refined:
@@ -248,8 +256,8 @@ def find_car_effect(record: MeasuredRecord, config: VehicleConfig) -> CarFinding
         left = float(np.sum(res.w0[res.hold] ** 2))
         # A second's screen already shows most of its gain (the refinement adds the rest): one far
         # below the share is not refined at all.
-        _, more = _stage(res, record, config, need_gain=0.5 * SECOND_SHARE * (left - n_hold))
-        if not more or left - more[0].j_hold < SECOND_SHARE * (left - n_hold):
+        _, more = _stage(res, record, config, need_gain=0.5 * SECOND_SHARE * (left - floor))
+        if not more or left - more[0].j_hold < SECOND_SHARE * (left - floor):
             break
         found.append(more[0])
         explained = explain(explained, more[0])
@@ -261,15 +269,46 @@ def find_car_effect(record: MeasuredRecord, config: VehicleConfig) -> CarFinding
             explained = explain(explained, f)
         whole = CarResidual(record, config, explained, sigma=res.sigma)
         j_left = float(np.sum(whole.w0[whole.hold] ** 2))
-    share = (j0_hold - j_left) / max(j0_hold - n_hold, 1e-12)
-    if share < EXPLAINED_SHARE:     # what the library explains is not most of it: no name
+    share = (j0_hold - j_left) / max(j0_hold - floor, 1e-12)
+    # What the library explains is not most of it, and what is left stands out of the noise's
+    # own spread, at UNEXPLAINED_SPREADS of its standard deviation (a small effect's excess is
+    # itself mostly that spread): no name.
+    if share < EXPLAINED_SHARE and j_left - floor > UNEXPLAINED_SPREADS * indistinguishable(n_hold):
         return CarFinding("unexplained residual", None, (), j0_hold, screened, (), share,
                           signature(CarResidual(record, config, explained, sigma=res.sigma), record.rate_hz))
+    found, small = _resolved(record, config, found, res.sigma)
+    if not found:
+        return CarFinding("negligible effect", None, (), j0_hold, screened, (), share, negligible=tuple(small))
+    best = found[0]
     if len(found) > 1:
         status = "effects found"
     else:
         status = "sensor fault" if best.effect in SENSOR_FAULTS else "effect found"
-    return CarFinding(status, best, twins, j0_hold, screened, tuple(found), share)
+    return CarFinding(status, best, twins, j0_hold, screened, tuple(found), share, negligible=tuple(small))
+
+
+def channel_change(record: MeasuredRecord, config: VehicleConfig, found: Sequence[RefinedCandidate], i: int,
+                   sigma: np.ndarray) -> np.ndarray:
+    """Per channel, the RMS of what ``found[i]`` changes (the model with all found minus the
+    model without it), in units of that channel's noise."""
+    def model(items: Sequence[RefinedCandidate]) -> np.ndarray:
+        explained = Explained()
+        for g in items:
+            explained = explain(explained, g)
+        return CarResidual(record, config, explained, sigma=sigma).base
+    change = model(found) - model([g for j, g in enumerate(found) if j != i])
+    return np.sqrt(np.mean(change ** 2, axis=0)) / sigma
+
+
+def _resolved(record: MeasuredRecord, config: VehicleConfig, found: Sequence[RefinedCandidate], sigma: np.ndarray
+              ) -> tuple[list[RefinedCandidate], list[RefinedCandidate]]:
+    """(what matters, what is below the practical resolution: ``car_resolution``)."""
+    keep, small = [], []
+    for i, f in enumerate(found):
+        change = channel_change(record, config, found, i, sigma)
+        physics = f.effect not in SENSOR_FAULTS
+        (small if physics and below_resolution(config, f.effect, f.where, dict(f.params), change) else keep).append(f)
+    return keep, small
 
 
 def _backfit(record: MeasuredRecord, config: VehicleConfig, found: Sequence[RefinedCandidate],
@@ -294,7 +333,7 @@ def _backfit(record: MeasuredRecord, config: VehicleConfig, found: Sequence[Refi
 def signature(res: CarResidual, rate_hz: float) -> dict:
     """Where an unexplained residual lives: its channels (held-out excess over the noise, in
     noise powers, the largest first) and, on the largest, the frequency of its excess power."""
-    excess = np.mean(res.w0[res.hold] ** 2, axis=0) - 1.0
+    excess = np.mean(res.w0[res.hold] ** 2, axis=0) - res.floor
     order = np.argsort(-excess)[:3]
     top = int(order[0])
     peak = spectrum_peak(res.w0[:, top] * res.sigma[top], rate_hz, float(res.sigma[top]))

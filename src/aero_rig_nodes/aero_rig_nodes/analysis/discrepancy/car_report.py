@@ -17,6 +17,7 @@ from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 from ..measured import MeasuredDataError, MeasuredRecord
 from ..measured_car import DAQ_NOISE, OUTPUT_CHANNELS, UNITS
 from .car_refine import CarFinding, explain
+from .car_resolution import NEGLIGIBLE_SHARE, RESOLUTION
 from .car_screen import FIT_FRACTION, CarResidual, Explained
 from .report import CI_Z
 
@@ -63,6 +64,7 @@ def car_report(record: MeasuredRecord, config: VehicleConfig, finding: CarFindin
         "effect": None if finding.best is None else _place(finding.best),
         "effects": [_place(r) for r in finding.effects],
         "indistinguishable": [_place(t) for t in finding.indistinguishable],
+        "negligible": [_place(t) for t in finding.negligible],
         "screened": [{"name": c.effect, "where": c.where, "gain_hold": c.gain_hold, "significant": c.significant}
                      for c in finding.screened[:5]],
         "explained_share": finding.explained_share,
@@ -81,6 +83,7 @@ def car_summary_text(report: dict[str, Any]) -> str:
     """Markdown: the verdict line, then the per-channel table."""
     if report["effect"] is None:
         lines = [f"**{report['status']}** in {report['source']}"]
+
         sig = report.get("signature")
         if sig:
             where = ", ".join(f"{c['channel']} ({c['excess']:.3g} noise powers)" for c in sig["channels"])
@@ -93,6 +96,11 @@ def car_summary_text(report: dict[str, Any]) -> str:
                  f"error and the model's precision, {100 * CAR_MODEL_PRECISION:g} %, combined]"]
         for twin in report["indistinguishable"]:
             lines.append(f"- indistinguishable in this record: {twin['name']} at {twin['where']}")
+    for small in report.get("negligible", []):
+        values = ", ".join(_value(small, k) for k in small["params"])
+        lines.append(f"- negligible: {small['name']} at {small['where']} ({values}): held, but below the practical "
+                     f"resolution ({100 * RESOLUTION:g} % of the quantity it corrects, or no channel changed by "
+                     f"{NEGLIGIBLE_SHARE:g} of its noise)")
     left_out = report["model"]["not_modelled"]
     if left_out:
         lines.append(f"- the nominal is the linear car: the file's nonlinear parts ({', '.join(left_out)}) "

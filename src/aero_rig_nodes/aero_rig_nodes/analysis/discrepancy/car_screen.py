@@ -43,6 +43,7 @@ from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
 from ..measured import MeasuredRecord
 from ..measured_car import car_inputs, model_outputs
+from .car_noise import noise_floor
 from .residual import noise_sigma
 from .screen import force_matrix, screen_points
 
@@ -121,6 +122,7 @@ class CarResidual:
         self.sigma = sigma if sigma is not None else np.array(
             [noise_sigma(residual[:, j], record.rate_hz) for j in range(residual.shape[1])])
         self.w0 = residual / self.sigma
+        self.floor = noise_floor(record, self.sim.sysc, self.rows, self.sigma)   # a perfect model's mean square
         n = len(record)
         self.fit = np.arange(n) < int(FIT_FRACTION * n)
         self.hold = ~self.fit

@@ -1,0 +1,51 @@
+"""The practical resolution of a whole-car finding: a term too small to matter is named negligible.
+
+Two rules (either makes a held term negligible, reported as such and not as found):
+
+* a parameter-error term (a corner's spring, damper, tyre rate or wheel mass, an axle's bar,
+  the body's mass or inertias) smaller than ``RESOLUTION`` of the nominal quantity it corrects:
+  0.1 %, far below what a spring or damper is made to or a rig sets up (on a 4 s nominal F4
+  record the loop once held an FR spring 18 N/m stiffer: 0.03 % of its 58.7 kN/m wheel rate);
+* any term that changes no channel by ``NEGLIGIBLE_SHARE`` of that channel's noise (RMS over
+  the record): no transducer of the record would see it.
+
+A long record makes a term significant long before it matters: its held-out gain grows with
+the samples, its size does not.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from aero_rig_nodes.physics.vehicle.config import VehicleConfig
+
+__all__ = ["RESOLUTION", "NEGLIGIBLE_SHARE", "nominal_quantity", "below_resolution"]
+
+RESOLUTION = 1e-3
+NEGLIGIBLE_SHARE = 0.1
+
+
+def nominal_quantity(config: VehicleConfig, name: str, where: str) -> float | None:
+    """The nominal value a parameter-error term corrects (None: the term is not one)."""
+    m = config.body_mass_matrix
+    if where in config.corner_names:
+        c = config.corner_names.index(where)
+        per_corner = {"spring_error": config.wheel_rate_Npm, "damper_error": config.dampers.linear_Nspm,
+                      "tire_stiffness_error": config.tire_stiffness_Npm, "unsprung_mass_error": config.unsprung_mass_kg}
+        if name in per_corner:
+            return float(per_corner[name][c])
+        return float(m[0, 0]) if name == "sprung_mass_error" else None
+    if name == "anti_roll_bar_error" and where in config.axle_names:
+        corners = config.axle_corners[config.axle_names.index(where)]
+        bar = [k for left, right, k in config.anti_roll_bars if (left, right) == tuple(corners)]
+        return float(bar[0]) if bar and bar[0] > 0 else float(config.wheel_rate_Npm[corners[0]])
+    body = {"body_mass_error": 0, "pitch_inertia_error": 1, "roll_inertia_error": 2}
+    return float(m[body[name], body[name]]) if name in body and body[name] < config.n_body else None
+
+
+def below_resolution(config: VehicleConfig, name: str, where: str, params: dict, change_in_noise: np.ndarray) -> bool:
+    """The term is negligible (module docstring); ``change_in_noise``: per channel, the RMS of what
+    it changes over that channel's noise."""
+    nominal = nominal_quantity(config, name, where)
+    if nominal and len(params) == 1 and abs(next(iter(params.values()))) < RESOLUTION * abs(nominal):
+        return True
+    return bool(np.max(change_in_noise) < NEGLIGIBLE_SHARE)
