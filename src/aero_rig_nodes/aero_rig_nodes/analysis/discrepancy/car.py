@@ -25,9 +25,9 @@ from aero_rig_nodes.physics.effects.on_car import CarEffect, CarEffectSimulator
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
 from ..measured import MeasuredDataError, MeasuredRecord
-from ..measured_car import LOADERS, car_inputs, model_outputs
+from ..measured_car import LOADERS, CarInputs, car_inputs, model_outputs
 
-__all__ = ["ChannelResidual", "predict_car", "channel_residuals"]
+__all__ = ["ChannelResidual", "predict_car", "run_on", "channel_residuals"]
 
 
 @dataclass(frozen=True)
@@ -51,10 +51,18 @@ def predict_car(record: MeasuredRecord, config: VehicleConfig, effects: Sequence
                                 "loaders' measured forces (the wing's aero model from the speed is not in it yet)")
     inputs = car_inputs(record, config)
     outputs = model_outputs(record, config)
-    sim = CarEffectSimulator(config, effects, record.dt_s, substeps=substeps)
-    result = sim.run(inputs.road_m, inputs.loader_force_N, start="static", road_vel_mps=inputs.road_vel_mps,
-                     outputs_at=inputs.outputs_at)
+    result = run_on(CarEffectSimulator(config, effects, record.dt_s, substeps=substeps), inputs)
     return {channel: result[label] for channel, label in outputs.items()}
+
+
+def run_on(sim: CarEffectSimulator, inputs: CarInputs, upto: int | None = None, variants=None):
+    """``sim`` driven as the record was (module docstring): its posts, post velocities and
+    loader forces (the first ``upto`` samples), from the static start, outputs taken as the
+    record took them; with ``variants``, the batch of ``CarEffectSimulator.run_variants``."""
+    vel, loads = inputs.road_vel_mps, inputs.loader_force_N
+    args = (inputs.road_m[:upto], None if loads is None else loads[:upto])
+    kw = dict(start="static", road_vel_mps=None if vel is None else vel[:upto], outputs_at=inputs.outputs_at)
+    return sim.run(*args, **kw) if variants is None else sim.run_variants(*args, variants, **kw)
 
 
 def channel_residuals(record: MeasuredRecord, predicted: dict[str, NDArray[np.float64]]) -> list[ChannelResidual]:

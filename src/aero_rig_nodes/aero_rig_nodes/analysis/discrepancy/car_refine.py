@@ -32,7 +32,7 @@ from ..measured import MeasuredRecord
 from .car_resolution import NEGLIGIBLE_SHARE, below_resolution
 from .refine import standard_errors
 from .residual import autocorrelation, spectrum_peak
-from .car_screen import SENSOR_FAULTS, CarCandidate, CarResidual, Explained, screen_car, term_response
+from .car_screen import SENSOR_FAULTS, CarCandidate, CarResidual, Explained, PlacedTerm, screen_car, term_response
 
 __all__ = ["RefinedCandidate", "CarFinding", "refine_car", "find_car_effect", "explain", "channel_change", "MAX_EFFECTS",
            "REFINE_SHARE", "MAX_REFINED", "NEGLIGIBLE_SHARE"]
@@ -53,17 +53,12 @@ UNEXPLAINED_SPREADS = 3.0
 
 
 @dataclass(frozen=True)
-class RefinedCandidate:
-    effect: str
-    where: str                                   # the corner (a sensor fault: the channel)
-    params: Mapping[str, float]
+class RefinedCandidate(PlacedTerm):
+    """A term fitted by output error: its weighted sums of squares on the fit and held-out parts."""
+
     j_fit: float
     j_hold: float
     stderr: Mapping[str, float] = field(default_factory=dict)   # each fitted parameter's standard error
-
-    @property
-    def label(self) -> str:
-        return f"{self.effect}[{self.where}]"
 
 
 @dataclass(frozen=True)
@@ -306,8 +301,7 @@ def _resolved(record: MeasuredRecord, config: VehicleConfig, found: Sequence[Ref
     keep, small = [], []
     for i, f in enumerate(found):
         change = channel_change(record, config, found, i, sigma)
-        physics = f.effect not in SENSOR_FAULTS
-        (small if physics and below_resolution(config, f.effect, f.where, dict(f.params), change) else keep).append(f)
+        (small if not f.is_sensor and below_resolution(config, f.effect, f.where, dict(f.params), change) else keep).append(f)
     return keep, small
 
 

@@ -43,11 +43,12 @@ from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
 from ..measured import MeasuredRecord
 from ..measured_car import car_inputs, model_outputs
+from .car import run_on
 from .car_noise import noise_floor
 from .residual import noise_sigma
 from .screen import force_matrix, screen_points
 
-__all__ = ["CarCandidate", "CarResidual", "Explained", "SENSOR_FAULTS", "screen_car", "sensor_model", "term_response", "min_gain", "FIT_FRACTION", "NOT_ON_THE_CAR"]
+__all__ = ["PlacedTerm", "CarCandidate", "CarResidual", "Explained", "SENSOR_FAULTS", "screen_car", "sensor_model", "term_response", "min_gain", "FIT_FRACTION", "NOT_ON_THE_CAR"]
 
 FIT_FRACTION = 0.7
 NOT_ON_THE_CAR = ("guide_friction",)
@@ -56,15 +57,13 @@ TERM_STEPS = 10.0
 
 
 @dataclass(frozen=True)
-class CarCandidate:
-    """One effect at one corner: its screened parameters and its gains (weighted SSE drops)."""
+class PlacedTerm:
+    """A term of the whole-car search where it sits: a library effect at a corner, a car term at
+    an axle or the body, a sensor fault on a channel; with its parameters."""
 
     effect: str
-    where: str                                   # the corner (a sensor fault: the channel)
+    where: str
     params: Mapping[str, float]
-    gain_fit: float
-    gain_hold: float
-    significant: bool
 
     @property
     def is_sensor(self) -> bool:
@@ -77,6 +76,15 @@ class CarCandidate:
     @property
     def label(self) -> str:
         return f"{self.effect}[{self.where}]"
+
+
+@dataclass(frozen=True)
+class CarCandidate(PlacedTerm):
+    """A screened term: its screened parameters and its gains (weighted SSE drops)."""
+
+    gain_fit: float
+    gain_hold: float
+    significant: bool
 
 
 def min_gain(n_hold_values: int) -> float:
@@ -136,21 +144,12 @@ class CarResidual:
             out[:, j] = sensor_model(kind, value, out[:, j])
         return out
 
-    def _inputs_upto(self, upto: int | None) -> tuple:
-        vel = self.inputs.road_vel_mps
-        return (self.road[:upto], None if self.loads is None else self.loads[:upto],
-                None if vel is None else vel[:upto])
-
     def run(self, sim: CarEffectSimulator, upto: int | None = None):
-        """``sim`` on this record's inputs (its first ``upto`` samples), as the nominal ran
-        (static start, the record's post velocities and output sampling)."""
-        road, loads, vel = self._inputs_upto(upto)
-        return sim.run(road, loads, start="static", road_vel_mps=vel, outputs_at=self.inputs.outputs_at)
+        """``sim`` on this record's inputs (its first ``upto`` samples), as the nominal ran."""
+        return run_on(sim, self.inputs, upto)
 
     def run_variants(self, sim: CarEffectSimulator, variants, upto: int | None = None):
-        road, loads, vel = self._inputs_upto(upto)
-        return sim.run_variants(road, loads, variants, start="static", road_vel_mps=vel,
-                                outputs_at=self.inputs.outputs_at)
+        return run_on(sim, self.inputs, upto, variants)
 
     def signals(self, corner: str) -> Signals:
         o, i = self.out, self.config.corner_names.index(corner)
