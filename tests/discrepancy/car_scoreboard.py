@@ -10,7 +10,8 @@ twisting between its axles; a body accelerometer on a resonant bracket). The loo
 (``analysis.discrepancy.car_refine.find_car_effect``, the nominal F4) gives its verdict; one
 markdown row per record: the truth, the verdict, what was named with its parameters against
 the truth, whether that is right ("yes": the truth named at its place and nothing else;
-out-of-library truths: "unexplained residual" or nothing named; "WRONG" otherwise), and
+out-of-library truths: "unexplained residual" or nothing named; a term below the practical
+resolution, and a nominal car: nothing found; "WRONG" otherwise), and
 whether the truth's parameters lie inside the reported 99 % intervals.
 Rows are printed as they finish (progress on stderr); the table is in docs/discrepancy.md.
 """
@@ -36,6 +37,7 @@ from aero_rig_nodes.analysis.measured_car import validate_car  # noqa: E402
 from aero_rig_nodes.physics.vehicle import CarParams, VehicleConfig  # noqa: E402
 
 OUTSIDE = "outside the library"
+NEGLIGIBLE = "negligible"
 
 
 @dataclass(frozen=True)
@@ -72,6 +74,8 @@ CATALOGUE = (
     Case("nominal", "nothing"),
     Case("spring_fr", "wheel rate +4 kN/m at FR", {"wheel_rate_change": (1, 4000.0)},
          {"spring_error[FR]": {"delta_Npm": 4000.0}}),
+    Case("nominal_8", "nothing (another road and noise, seed 8)", {"seed": 8}, NEGLIGIBLE),
+    Case("spring_fr_tiny", "wheel rate +10 N/m at FR (0.02 % of it)", {"wheel_rate_change": (1, 10.0)}, NEGLIGIBLE),
     Case("spring_rr", "wheel rate -5 kN/m at RR", {"wheel_rate_change": (3, -5000.0)},
          {"spring_error[RR]": {"delta_Npm": -5000.0}}),
     Case("damper_rl", "damper +600 N s/m at RL (at the wheel)", {"damper_rate_change": (2, 600.0)},
@@ -105,11 +109,13 @@ def verdict_row(case: Case, finding, seconds: float) -> dict:
     found = {e.label: dict(e.params) for e in finding.effects}
     if case.expected == OUTSIDE:
         right = "yes" if not found else "WRONG"
+    elif case.expected == NEGLIGIBLE:
+        right = "yes" if not found and finding.status in ("negligible effect", "no significant effect") else "WRONG"
     elif not case.expected:
         right = "yes" if finding.status == "no significant effect" else "WRONG"
     else:
         right = "yes" if set(found) == set(case.expected) else "WRONG"
-    parts, inside = [], []
+    parts, inside = [f"negligible: {e.label}" for e in finding.negligible], []
     for e in finding.effects:
         want = case.expected.get(e.label, {}) if isinstance(case.expected, dict) else {}
         vals = ", ".join(f"{k} {v:.4g}" + (f" ({100 * (v / want[k] - 1):+.1f} %)" if want.get(k) else "")
