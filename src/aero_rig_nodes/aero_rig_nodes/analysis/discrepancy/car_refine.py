@@ -29,7 +29,7 @@ from aero_rig_nodes.physics.errors import ParameterError, PhysicsError
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
 from ..measured import MeasuredRecord
-from .car_resolution import NEGLIGIBLE_SHARE, below_resolution
+from .car_resolution import NEGLIGIBLE_SHARE, REMNANT_SHARE, below_resolution
 from .refine import standard_errors
 from .residual import autocorrelation, spectrum_peak
 from .car_screen import SENSOR_FAULTS, CarCandidate, CarResidual, Explained, PlacedTerm, screen_car, term_response
@@ -234,8 +234,9 @@ def find_car_effect(record: MeasuredRecord, config: VehicleConfig) -> CarFinding
     same on what is left with the first found in the model, for a second (``MAX_EFFECTS``).
 
     A second is kept when it lowers the held-out sum of squares by at least ``SECOND_SHARE``
-    of what the first left above the noise's (one weighted unit per value): a remnant of the
-    first (its fit's last percent) is not a second effect."""
+    of what the first left above the noise floor, and by more than the first's own imprecision
+    can leave (``REMNANT_SHARE`` of the first's gain): a remnant of the first (its fit's last
+    percent) is not a second effect."""
     res = CarResidual(record, config)
     n_hold = int(res.hold.sum()) * res.w0.shape[1]
     floor = float(np.sum(res.floor)) * int(res.hold.sum())     # what a perfect model leaves held out
@@ -251,8 +252,10 @@ def find_car_effect(record: MeasuredRecord, config: VehicleConfig) -> CarFinding
         left = float(np.sum(res.w0[res.hold] ** 2))
         # A second's screen already shows most of its gain (the refinement adds the rest): one far
         # below the share is not refined at all.
-        _, more = _stage(res, record, config, need_gain=0.5 * SECOND_SHARE * (left - floor))
-        if not more or left - more[0].j_hold < SECOND_SHARE * (left - floor):
+        remnant = REMNANT_SHARE * (j0_hold - found[0].j_hold)
+        _, more = _stage(res, record, config, need_gain=max(0.5 * SECOND_SHARE * (left - floor), remnant))
+        if (not more or left - more[0].j_hold < SECOND_SHARE * (left - floor)
+                or left - more[0].j_hold < remnant):
             break
         found.append(more[0])
         explained = explain(explained, more[0])

@@ -17,7 +17,7 @@ from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 from ..measured import MeasuredDataError, MeasuredRecord
 from ..measured_car import DAQ_NOISE, OUTPUT_CHANNELS, UNITS
 from .car_refine import CarFinding, explain
-from .car_resolution import NEGLIGIBLE_SHARE, RESOLUTION
+from .car_resolution import CAR_MODEL_PRECISION, NEGLIGIBLE_SHARE, RESOLUTION
 from .car_screen import FIT_FRACTION, CarResidual, Explained
 from .report import CI_Z
 
@@ -28,14 +28,6 @@ def _held_out_rms(record: MeasuredRecord, res: CarResidual) -> dict[str, float]:
     start = int(FIT_FRACTION * len(record))
     return {ch: float(np.sqrt(np.mean((record[ch][start:] - res.base[start:, j]) ** 2)))
             for j, ch in enumerate(res.channels)}
-
-
-# The whole car's own precision, relative to a parameter, against the F4 written out for the
-# tests (tests/discrepancy/car_scoreboard.py, 4 s records): fits off by up to 1.5 % where the
-# statistical s.e. alone is 0.3 % (a bump stop's gap: its held force sub-stepped; a ballast
-# mass, 1.1 %: the loaders' load-cell noise enters the model as an input). The 99 % interval
-# adds it to the s.e., as the one-corner loop adds its own (``report.MODEL_PRECISION``).
-CAR_MODEL_PRECISION = 0.01
 
 
 def interval(value: float, se: float) -> list[float]:

@@ -18,10 +18,22 @@ import numpy as np
 
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
-__all__ = ["RESOLUTION", "NEGLIGIBLE_SHARE", "nominal_quantity", "below_resolution"]
+__all__ = ["RESOLUTION", "NEGLIGIBLE_SHARE", "CAR_MODEL_PRECISION", "REMNANT_SHARE", "nominal_quantity",
+           "below_resolution"]
 
 RESOLUTION = 1e-3
 NEGLIGIBLE_SHARE = 0.1
+# The whole car's own precision, relative to a parameter, against the F4 written out for the
+# tests (tests/discrepancy/car_scoreboard.py, 4 s records): fits off by up to 1.5 % where the
+# statistical s.e. alone is 0.3 % (a bump stop's gap: its held force sub-stepped; a ballast
+# mass, 1.1 %: the loaders' load-cell noise enters the model as an input). The 99 % interval
+# adds it to the s.e., as the one-corner loop adds its own (``report.MODEL_PRECISION``).
+CAR_MODEL_PRECISION = 0.01
+# What a found term's own imprecision can leave for a second to explain: its share of the first's
+# held-out gain, the precision squared. Below it a second term is the first's remnant (a 20 s
+# record with a bump stop at RL: after the stop, damper_error[RL] at 10.7 N s/m gained 3.6e-5
+# of the stop's gain, and was named beside it).
+REMNANT_SHARE = CAR_MODEL_PRECISION ** 2
 
 
 def nominal_quantity(config: VehicleConfig, name: str, where: str) -> float | None:
