@@ -41,7 +41,8 @@ def main() -> None:
         wall, cpu = time.perf_counter(), time.process_time()
         finding = find_car_effect(record, config)
         wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-        said = finding.status + "".join(f", {e.label}" for e in finding.effects)
+        said = finding.status + "".join(
+            f", {e.label} ({', '.join(f'{k} {v:.4g}' for k, v in e.params.items())})" for e in finding.effects)
         print(f"| {name} | {said} | {wall:.1f} | {cpu:.1f} |")
 
 

@@ -11,7 +11,8 @@ sqrt(2 n) for n weighted values) are named with it: this record cannot tell them
 Stated choices: the candidates refined are the significant ones within ``REFINE_SHARE`` of
 the best screened gain, at most ``MAX_REFINED`` (a screen ranks; it does not decide);
 ``least_squares`` with at most ``MAX_EVALUATIONS`` evaluations from the screened values, to
-``FIT_TOLERANCE``, each trial simulating the fit part (the record's first samples) only.
+``FIT_TOLERANCE``, each trial simulating the fit part (the record's first samples) only, at
+most ``FIT_WINDOW_S`` of it.
 """
 from __future__ import annotations
 
@@ -38,6 +39,10 @@ __all__ = ["RefinedCandidate", "CarFinding", "refine_car", "find_car_effect", "e
            "REFINE_SHARE", "MAX_REFINED", "NEGLIGIBLE_SHARE"]
 
 REFINE_SHARE, MAX_REFINED, MAX_EVALUATIONS = 0.3, 4, 40
+# A trial of a fit simulates at most this much of the fit part (the one-corner loop fits 8 s):
+# on a 70 s record at 500 Hz with a bump stop the pass took 128 s fitting all 49 s of its fit
+# part, FIT_WINDOW_S later; the scores (fit and held-out) are always over the whole parts.
+FIT_WINDOW_S = 20.0
 # least_squares' relative tolerances on the cost and the step: the noise decides a candidate
 # far above 1e-5 of the cost (scipy's default 1e-8: on an 8 s record with a bump stop the pass
 # took 33.7 CPU-s against 29.0, for the same fit to 1e-7).
@@ -94,8 +99,8 @@ class _Fit:
     def __init__(self, res: CarResidual, effect, corner: str, free, fixed: Mapping[str, float]) -> None:
         self.res, self.effect, self.corner, self.free, self.fixed = res, effect, corner, free, dict(fixed)
         self.base = res.base
-        self.fit_rows = np.repeat(res.fit, res.w0.shape[1])
-        self.n_fit = int(res.fit.sum())              # the fit part is the record's first samples
+        # The trials' samples: the fit part is the record's first samples, at most FIT_WINDOW_S of them.
+        self.n_fit = min(int(res.fit.sum()), int(round(FIT_WINDOW_S / res.dt)))
         # Held forces alone at the candidate's corner: the variants go in one batch.
         self.batched = effect.linear_terms(effect.defaults()) is None and not any(
             ce.effect.linear_terms(ce.params) is None for ce in res.effects)
@@ -123,7 +128,7 @@ class _Fit:
         try:
             outs = res.run_variants(sim, [[self.params(p)] for p in points], upto=self.n_fit)
         except PhysicsError:
-            return np.zeros((int(self.fit_rows.sum()), len(x)))
+            return np.zeros((self.n_fit * self.res.w0.shape[1], len(x)))
         r = [self._weighted(res.channels_of(o)) for o in outs]
         return np.column_stack([(r[i + 1] - r[0]) / steps[i] for i in range(len(x))])
 
@@ -144,7 +149,7 @@ def refine_car(res: CarResidual, cand: CarCandidate) -> RefinedCandidate:
                                  x_scale=np.array([p.scale for p in free]), max_nfev=MAX_EVALUATIONS, ftol=FIT_TOLERANCE,
                                  xtol=FIT_TOLERANCE)
     w = fit.residual(sol.x).reshape(res.w0.shape)
-    se = _stderr(sol, hi - lo, w[res.fit], [p.name for p in free])
+    se = _stderr(sol, hi - lo, w[:fit.n_fit], [p.name for p in free])
     return RefinedCandidate(cand.effect, cand.where, fit.params(sol.x), float(np.sum(w[res.fit] ** 2)),
                             float(np.sum(w[res.hold] ** 2)), se)
 
