@@ -89,6 +89,8 @@ CATALOGUE = (
     Case("bar_rear", "rear bar +6 kN/m", {"bar_rate_change": (1, 6000.0)},
          {"anti_roll_bar_error[rear]": {"delta_Npm": 6000.0}}),
     Case("ballast", "25 kg at the CG", {"mass_change_kg": 25.0}, {"body_mass_error[body]": {"delta_kg": 25.0}}),
+    Case("cg_forward", "CG 20 mm ahead of the car file's", {"cg_shift_m": 0.02},
+         {"cg_position_error[body]": {"delta_m": 0.02}}),
     Case("pot_gain", "damper pot FR reads 5 % high", expected={"sensor_gain[damper_fr_m]": {"gain_error": 0.05}},
          misread=_gain("damper_fr_m", 0.05)),
     Case("laser_offset", "front ride-height laser 0.3 mm off",

@@ -97,10 +97,12 @@ def test_a_misreading_sensor_is_a_sensor_fault_on_its_channel_not_physics(sensor
 @pytest.mark.parametrize("truth, label, param, value", [
     ({"bar_rate_change": (1, 6000.0)}, "anti_roll_bar_error[rear]", "delta_Npm", 6000.0),
     ({"mass_change_kg": 25.0}, "body_mass_error[body]", "delta_kg", 25.0),
+    ({"cg_shift_m": 0.02}, "cg_position_error[body]", "delta_m", 0.02),
 ])
 def test_a_term_of_the_whole_car_is_found_where_it_acts(truth, label, param, value):
     """A stiffer rear anti-roll bar is the rear axle's bar (not a spring at one corner); 25 kg
-    of ballast at the CG is the body's mass (not a corner's)."""
+    of ballast at the CG is the body's mass (not a corner's); a CG 20 mm further forward than
+    the car file says is the CG's position."""
     f = finding(**truth)
     assert f.status == "effect found" and f.best.label == label, (f.best, f.screened[:3])
     assert f.best.params[param] == pytest.approx(value, rel=0.03)

@@ -25,7 +25,7 @@ class F4Equations:
                  wheel_rate_change: tuple[int, float] = (0, 0.0), bar_rate_change: tuple[int, float] = (0, 0.0),
                  mass_change_kg: float = 0.0, damper_rate_change: tuple[int, float] = (0, 0.0),
                  tire_rate_change: tuple[int, float] = (0, 0.0), unsprung_mass_change: tuple[int, float] = (0, 0.0),
-                 torsion_Nmprad: float | None = None) -> None:
+                 torsion_Nmprad: float | None = None, cg_shift_m: float = 0.0) -> None:
         """``bump``: (corner, gap m, rate N/m) of a bump stop; ``wheel_rate_change``: (corner, N/m)
         added to that corner's wheel rate (a spring the nominal does not know); ``bar_rate_change``:
         (axle 0 front / 1 rear, N/m of wheel-travel difference) added to that bar; ``mass_change_kg``
@@ -35,7 +35,8 @@ class F4Equations:
         stiffness (none: rigid). The body's roll is then two rotations, the front half's (the
         front corners and loaders) and the rear half's, joined by the torsion spring; the roll
         inertia is split between them as the sprung mass is (front share b / wheelbase): an
-        assumption of the test, which the project's car does not model."""
+        assumption of the test, which the project's car does not model. ``cg_shift_m``: the CG
+        sits that far ahead of the file's (every x from it that much less, inertias about it the same)."""
         ch, fa, ra = p.chassis, p.front_axle, p.rear_axle
         a, b = ch.cg_to_front_axle_m, ch.cg_to_rear_axle_m
         axles = [fa, fa, ra, ra]
@@ -52,7 +53,8 @@ class F4Equations:
         self.mu = np.array([ax.unsprung_mass_kg for ax in axles])
         self.m, self.iyy, self.ixx = ch.sprung_mass_kg, ch.pitch_inertia_kgm2, ch.roll_inertia_kgm2
         ld = p.loaders
-        self.loader_x = np.array([ld.front_x_m, ld.front_x_m, ld.rear_x_m])
+        self.loader_x = np.array([ld.front_x_m, ld.front_x_m, ld.rear_x_m]) - cg_shift_m
+        self.x, self.axle_x = self.x - cg_shift_m, self.axle_x - cg_shift_m
         self.loader_y = np.array([ld.front_y_m, -ld.front_y_m, 0.0])
         self.bump = bump                     # (corner, gap m, rate N/m)
         self.k[wheel_rate_change[0]] += wheel_rate_change[1]

@@ -9,11 +9,12 @@ finite differences), and a neutral value 0.
 * ``anti_roll_bar_error[axle]``: the bar's rate at the wheel pair (N/m of wheel-travel
   difference) differs by ``delta_Npm``; an axle without a bar gets one of that rate;
 * ``body_mass_error[body]``: the sprung mass differs by ``delta_kg`` at the CG;
-* ``pitch_inertia_error[body]``, ``roll_inertia_error[body]``: ``delta_kgm2``.
+* ``pitch_inertia_error[body]``, ``roll_inertia_error[body]``: ``delta_kgm2``;
+* ``cg_position_error[body]``: the CG sits ``delta_m`` ahead of the car file's (``_cg``).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable
 
 from ..errors import ParameterError
@@ -62,11 +63,24 @@ def _body(index: int) -> Callable[[VehicleConfig, str, float], VehicleConfig]:
     return change
 
 
+def _cg(config: VehicleConfig, where: str, delta: float) -> VehicleConfig:
+    """The CG ``delta`` m ahead of the car file's: every x measured from it (corners, axles,
+    loaders, wings) ``delta`` less; the inertias about it unchanged (an assumption: ballast
+    moved along the car changes them too, by m d^2, 0.2 % of the F4's pitch inertia at 2 cm)."""
+    if config.n_body < 3:
+        raise ParameterError(f"{config.name}: a heave-only body has no CG position along the car")
+    strips = tuple(replace(s, x_m=s.x_m - delta) for s in config.strips)
+    return config.with_(corner_x_m=config.corner_x_m - delta, axle_x_m=config.axle_x_m - delta,
+                        loader_x_m=config.loader_x_m - delta, strips=strips)
+
+
 CAR_TERMS = {t.name: t for t in (
     CarTerm("anti_roll_bar_error", "delta_Npm", -2e6, 2e6, 1000.0, "bar rate at the wheel pair - nominal", _bar, True),
     CarTerm("body_mass_error", "delta_kg", -500.0, 500.0, 1.0, "sprung mass - nominal", _body(0), False),
     CarTerm("pitch_inertia_error", "delta_kgm2", -1000.0, 1000.0, 1.0, "pitch inertia - nominal", _body(1), False),
     CarTerm("roll_inertia_error", "delta_kgm2", -500.0, 500.0, 0.5, "roll inertia - nominal", _body(2), False),
+    CarTerm("cg_position_error", "delta_m", -0.5, 0.5, 0.005, "CG position along the car - nominal (forward +)",
+            _cg, False),
 )}
 
 
