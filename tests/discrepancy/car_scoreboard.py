@@ -80,6 +80,8 @@ CATALOGUE = (
          {"spring_error[RR]": {"delta_Npm": -5000.0}}),
     Case("damper_rl", "damper +600 N s/m at RL (at the wheel)", {"damper_rate_change": (2, 600.0)},
          {"damper_error[RL]": {"delta_Nspm": 600.0}}),
+    Case("damper_knee_rl", "RL damper 1.5 kN s/m softer above 0.05 m/s (digressive)", {"damper_knee": (2, 0.05, 1500.0)},
+         {"damper_knee[RL]": {"slope_reduction_Nspm": 1500.0, "knee_mps": 0.05}}),
     Case("tyre_fl", "tyre +30 kN/m at FL", {"tire_rate_change": (0, 30000.0)},
          {"tire_stiffness_error[FL]": {"delta_Npm": 30000.0}}),
     Case("unsprung_fr", "wheel +3 kg at FR", {"unsprung_mass_change": (1, 3.0)},

@@ -123,6 +123,16 @@ def test_a_damper_tyre_or_wheel_mass_change_is_found_at_its_corner(truth, label,
     assert not f.indistinguishable
 
 
+def test_a_digressive_damper_is_a_damper_knee_at_its_corner():
+    """The RL damper 1.5 kN s/m softer above 0.05 m/s at the wheel (the car file's is linear):
+    its knee and slope, within 1 %, not a damper error (a straight slope change)."""
+    f = finding(damper_knee=(2, 0.05, 1500.0))
+    assert f.status == "effect found" and f.best.label == "damper_knee[RL]", (f.best, f.screened[:3])
+    assert f.best.params["knee_mps"] == pytest.approx(0.05, rel=0.01)
+    assert f.best.params["slope_reduction_Nspm"] == pytest.approx(1500.0, rel=0.01)
+    assert within(f.best, "knee_mps", 0.05) and within(f.best, "slope_reduction_Nspm", 1500.0)
+
+
 def test_a_term_below_the_practical_resolution_is_negligible_not_found():
     """A spring 10 N/m stiffer at FR (0.02 % of its wheel rate) is held by the record (its
     fit passes the significance test) but is reported as negligible: nothing is found, and

@@ -25,7 +25,8 @@ class F4Equations:
                  wheel_rate_change: tuple[int, float] = (0, 0.0), bar_rate_change: tuple[int, float] = (0, 0.0),
                  mass_change_kg: float = 0.0, damper_rate_change: tuple[int, float] = (0, 0.0),
                  tire_rate_change: tuple[int, float] = (0, 0.0), unsprung_mass_change: tuple[int, float] = (0, 0.0),
-                 torsion_Nmprad: float | None = None, cg_shift_m: float = 0.0) -> None:
+                 torsion_Nmprad: float | None = None, cg_shift_m: float = 0.0,
+                 damper_knee: tuple[int, float, float] = (0, 1.0, 0.0)) -> None:
         """``bump``: (corner, gap m, rate N/m) of a bump stop; ``wheel_rate_change``: (corner, N/m)
         added to that corner's wheel rate (a spring the nominal does not know); ``bar_rate_change``:
         (axle 0 front / 1 rear, N/m of wheel-travel difference) added to that bar; ``mass_change_kg``
@@ -36,7 +37,8 @@ class F4Equations:
         front corners and loaders) and the rear half's, joined by the torsion spring; the roll
         inertia is split between them as the sprung mass is (front share b / wheelbase): an
         assumption of the test, which the project's car does not model. ``cg_shift_m``: the CG
-        sits that far ahead of the file's (every x from it that much less, inertias about it the same)."""
+        sits that far ahead of the file's (every x from it that much less, inertias about it the same).
+        ``damper_knee``: (corner, knee m/s, slope drop N s/m): that damper's slope lower above the knee."""
         ch, fa, ra = p.chassis, p.front_axle, p.rear_axle
         a, b = ch.cg_to_front_axle_m, ch.cg_to_rear_axle_m
         axles = [fa, fa, ra, ra]
@@ -64,6 +66,7 @@ class F4Equations:
         self.c[damper_rate_change[0]] += damper_rate_change[1]
         self.kt[tire_rate_change[0]] += tire_rate_change[1]
         self.mu[unsprung_mass_change[0]] += unsprung_mass_change[1]
+        self.knee = damper_knee
         self.torsion = torsion_Nmprad
         self.nq = 7 if torsion_Nmprad is None else 8     # z, theta, phi (front), 4 wheels [, phi rear]
         self.front_share = b / (a + b)
@@ -88,6 +91,8 @@ class F4Equations:
             f[right] -= kb * (s[left] - s[right])
         i, gap, rate = self.bump
         f[i] += rate * max(s[i] - gap, 0.0)
+        j, knee, drop = self.knee
+        f[j] -= drop * max(abs(sv[j]) - knee, 0.0) * np.sign(sv[j])
         return f, s
 
     def tyre_force(self, state, road, road_vel):

@@ -44,12 +44,15 @@ from .simulate import substeps_for_mass
 from .stepping import held_forces
 
 __all__ = ["CarEffect", "CarEffectSimulator", "CarSimResult", "car_with_effects", "car_substeps",
-           "CAR_STIFFNESS_STEP", "CAR_MAX_SUBSTEPS"]
+           "CAR_STIFFNESS_STEP", "CAR_DAMPING_STEP", "CAR_MAX_SUBSTEPS"]
 
 # omega h per sub-step for a held stiffness on a wheel (the one-corner rule's 0.3 is too coarse
 # here: a 100 kN/m bump stop on the F4's rear wheel at 500 Hz, one sub-step, was fitted 5 % soft
 # with a held-out residual 6 times the noise's; at 0.02 (8 sub-steps) 0.2 % and 5 % above it).
 CAR_STIFFNESS_STEP = 0.02
+# c h / mu per sub-step for a held damping slope, likewise (the one-corner 0.15 gave a 1.5 kN s/m
+# damper knee at RL 2 sub-steps at 500 Hz and its knee velocity 3 % low; at 0.02, 10, 0.1 %).
+CAR_DAMPING_STEP = 0.02
 # At most this many sub-steps: an effect's max_slope is its bound over any travel (a cubic
 # spring's at 50 mm, 60 sub-steps at 500 Hz for a fit's trial value), not over a record's.
 CAR_MAX_SUBSTEPS = 16
@@ -112,7 +115,8 @@ def car_substeps(config: VehicleConfig, nonlinear: Sequence[CarEffect], dt_s: fl
     """Sub-steps per tick for the held nonlinear effects (each on its corner's wheel mass; 1 without any)."""
     return min(CAR_MAX_SUBSTEPS, max(
         [substeps_for_mass(float(config.unsprung_mass_kg[_corner_index(config, ce.corner)]),
-                           [(ce.effect, ce.params)], dt_s, stiffness_step=CAR_STIFFNESS_STEP)
+                           [(ce.effect, ce.params)], dt_s, stiffness_step=CAR_STIFFNESS_STEP,
+                           damping_step=CAR_DAMPING_STEP)
          for ce in nonlinear] or [1]))
 
 

@@ -1,4 +1,4 @@
-"""Suspension and guide effects: damper bump/rebound asymmetry, dry friction in the
+"""Suspension and guide effects: damper bump/rebound asymmetry and knee, dry friction in the
 suspension and on the rig's guides, bump stop, progressive spring.
 
 All are nonlinear, memoryless forces (suspension forces compression positive, forces on
@@ -44,6 +44,38 @@ class DamperAsymmetry(Effect):
             return super().bounds(rig)
         cs = rig.quarter_car.suspension_damping_Nspm
         return {"half_difference_Nspm": (-cs, cs)}  # neither c_bump nor c_rebound below 0
+
+
+# Knee velocities to screen (at the wheel): a race damper's low-to-high-speed knee lies at
+# about 0.02-0.3 m/s of shaft speed.
+KNEE_GRID_MPS = np.geomspace(0.02, 0.3, 7)
+
+
+@register
+class DamperKnee(Effect):
+    """A digressive damper the linear model does not have: above the knee velocity v_k the
+    slope is lower by dc (``dc > 0``; ``dc < 0`` is a progressive one): extra force
+    ``-dc (|w| - v_k) sign(w)`` for ``|w| > v_k``, the same in bump and rebound (their
+    difference is ``damper_asymmetry``)."""
+
+    name = "damper_knee"
+    description = "damper knee: slope lower by dc above the knee velocity v_k (digressive)"
+    acts_on = ("suspension_N",)
+    parameters = (Parameter("slope_reduction_Nspm", "N s/m", -20000.0, 20000.0, 0.0, 200.0,
+                            "dc: low-speed slope - high-speed slope"),
+                  Parameter("knee_mps", "m/s", 1e-3, 2.0, 0.1, 0.02, "knee velocity v_k (at the wheel)",
+                            linear=False))
+
+    def force(self, s: Signals, p: Mapping[str, float]) -> Forces:
+        w = s.suspension_velocity_mps
+        over = np.maximum(np.abs(w) - p["knee_mps"], 0.0)
+        return Forces(suspension_N=-p["slope_reduction_Nspm"] * over * np.sign(w))
+
+    def max_slope(self, p: Mapping[str, float]) -> tuple[float, float]:
+        return 0.0, abs(p["slope_reduction_Nspm"])
+
+    def screen_grid(self, name: str, s: Signals) -> np.ndarray | None:
+        return KNEE_GRID_MPS if name == "knee_mps" else None
 
 
 # Break-out velocities to screen: sharp (a seal) to soft (a bush).
