@@ -125,12 +125,20 @@ def _spin(node: Node) -> int:
     """Spin until stopped (on the wall clock's ticks in real time), shut down, the exit code."""
     executor = make_executor()
     executor.add_node(node)
-    if node.settings.get("timing") == "realtime" and hasattr(node, "realtime_tick"):
-        _run_realtime(node, executor)
-    else:
-        spin_until_stopped(executor, node)
-    if hasattr(node, "shutdown"):
-        node.shutdown(executor)
+    try:
+        if node.settings.get("timing") == "realtime" and hasattr(node, "realtime_tick"):
+            _run_realtime(node, executor)
+        else:
+            spin_until_stopped(executor, node)
+        if hasattr(node, "shutdown"):
+            node.shutdown(executor)
+    finally:
+        # The node leaves the executor before rclpy destroys it (as the in-process graph does):
+        # a node still in an EventsExecutor is "in use", and destroy_node waited on it for good,
+        # in C++ with the GIL held, so no timeout in Python could end it (aero_load_fr, killed
+        # by bringup 15 s after SIGINT, its stack in destroy_when_not_in_use).
+        executor.remove_node(node)
+        executor.shutdown()
     return int(getattr(node, "exit_code", 0))
 
 
