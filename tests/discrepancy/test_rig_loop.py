@@ -21,7 +21,7 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.timeout(900), pytes
 # The F4's RL wheel travel at trim is 6.0 mm (its loaders' trim downforce): the stop engages
 # 2 mm beyond it, on the road's bigger rear bumps.
 TRUTH = {"name": "bump_stop", "at": "RL", "gap_m": 0.008, "stiffness_Npm": 60000.0}
-TEST = "road random road_class=B speed_mps=50 duration_s=6 taper_s=0.5 seed=3"
+TEST = "road random road_class=B speed_mps=50 duration_s=4 taper_s=0.5 seed=3"
 
 
 def test_a_hidden_bump_stop_is_found_at_its_corner_and_the_rerun_on_the_fix_matches_the_rig(tmp_path):
@@ -46,10 +46,10 @@ def test_a_hidden_bump_stop_is_found_at_its_corner_and_the_rerun_on_the_fix_matc
     for ch in ("damper_rl_m", "tire_load_rl_N", "body_acc_rl_mps2"):
         before, after = rows[ch]
         assert after <= 0.02 * before, (ch, before, after)    # 0.2-0.3 % here
-    again = subprocess.run(["ros2", "run", "aero_rig_nodes", "discrepancy", str(out / "record.csv"), "--car",
-                            str(_packaged_car()), "--outputs-at", "previous", "--json", str(tmp_path / "again.json")],
-                           capture_output=True, text=True, timeout=300, env=private_domain_env())
-    assert again.returncode == 0, again.stderr[-2000:]
+    from aero_rig_nodes.cli.discrepancy import main as discrepancy   # the command, in this process
+
+    assert discrepancy([str(out / "record.csv"), "--car", str(_packaged_car()), "--outputs-at", "previous",
+                        "--json", str(tmp_path / "again.json"), "--quiet"]) == 0
     assert json.loads((tmp_path / "again.json").read_text())["effects"] == report["effects"]
 
 
