@@ -34,7 +34,7 @@ def test_a_seven_post_csv_gives_the_effect_its_corner_and_each_channel_before_an
 
 
 @pytest.mark.parametrize("extra, says", [(["--params-out", "x.yaml"], "--params-out: not options of the whole-car pass"),
-                                         (["--zero-unknown", "damper_fl_m"], "--zero-unknown: not options")])
+                                         (["--input-hold", "cubic"], "--input-hold: not options")])
 def test_an_option_the_whole_car_pass_would_ignore_is_refused(tmp_path, capsys, extra, says):
     assert main([str(tmp_path / "none.csv"), "--car", str(CAR), *extra]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -47,3 +47,25 @@ def test_a_one_corner_csv_is_refused_by_name(tmp_path, capsys):
     assert main([str(path), "--car", str(CAR)]) == 2
     err = capsys.readouterr().err
     assert "unknown column(s) road_m, sprung_m, unsprung_m" in err and err.count("\n") == 1
+
+
+def test_a_channel_whose_zero_is_unknown_gets_its_offset_fitted_and_no_verdict_from_it(tmp_path, capsys):
+    """The FR damper pot zeroed somewhere else (+1.5 mm) on a car whose FR spring is 4 kN/m
+    stiffer: without ``--zero-unknown`` the spring is not what the loop finds (here: an
+    unexplained residual); with it the spring is found, the offset reported, and the
+    channel's static level is no evidence."""
+    t, channels = f4_record(CarParams.from_yaml(CAR), seconds=4.0, wheel_rate_change=(1, 4000.0))
+    channels["damper_fr_m"] = channels["damper_fr_m"] + 1.5e-3
+    path = tmp_path / "fr_pot.csv"
+    write_car_csv(validate_car(t, channels, "fr pot"), path)
+    out = tmp_path / "out.json"
+    assert main([str(path), "--car", str(CAR), "--json", str(out), "--quiet"]) == 0
+    plain = json.loads(out.read_text())                     # the offset spoils the record for the spring
+    assert [(e["name"], e["where"]) for e in plain["effects"]] != [("spring_error", "FR")], plain["status"]
+    assert main([str(path), "--car", str(CAR), "--zero-unknown", "damper_fr_m", "--json", str(out), "--quiet"]) == 0
+    report = json.loads(out.read_text())
+    assert [(e["name"], e["where"]) for e in report["effects"]] == [("spring_error", "FR")]
+    assert report["effects"][0]["params"]["delta_Npm"] == pytest.approx(4000.0, rel=0.02)
+    assert report["zero_unknown"]["damper_fr_m"] == pytest.approx(1.5e-3, abs=1e-4)
+    assert main([str(path), "--car", str(CAR), "--zero-unknown", "damper_xx_m"]) == 2
+    assert "--zero-unknown damper_xx_m: not output channels" in capsys.readouterr().err

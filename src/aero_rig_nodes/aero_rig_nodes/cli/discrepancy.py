@@ -175,12 +175,12 @@ def _run_car(args: argparse.Namespace) -> int:
     from aero_rig_nodes.analysis.discrepancy.car_refine import find_car_effect
     from aero_rig_nodes.analysis.discrepancy.car_report import car_report, car_summary_text
     from aero_rig_nodes.analysis.discrepancy.report import _clean
-    from aero_rig_nodes.analysis.measured_car import load_car_csv
+    from aero_rig_nodes.analysis.measured_car import OUTPUT_CHANNELS, load_car_csv
     from aero_rig_nodes.physics.vehicle import CarParams, VehicleConfig
 
     unused = [flag for flag, on in (("--nominal", args.nominal), ("--frequency", args.frequency),
                                     ("--params-out", args.params_out), ("--aero-loop", args.aero_loop),
-                                    ("--input-hold", args.input_hold), ("--zero-unknown", args.zero_unknown))
+                                    ("--input-hold", args.input_hold))
               if on]
     if unused:  # an option the whole-car pass would ignore is refused, not dropped
         raise ValueError(f"{', '.join(unused)}: not options of the whole-car pass (--car)")
@@ -205,6 +205,11 @@ def _run_car(args: argparse.Namespace) -> int:
     else:
         record = load_car_csv(path)
         record.meta["outputs_at"] = args.outputs_at or "sample"
+    unknown = [c.strip() for c in args.zero_unknown.split(",") if c.strip()]
+    missing = [c for c in unknown if c not in OUTPUT_CHANNELS or not record.has(c)]
+    if missing:
+        raise ValueError(f"--zero-unknown {', '.join(missing)}: not output channels of {record.source}")
+    record.meta["zero_unknown"] = tuple(unknown)
     progress(f"{record.source}: {len(record)} samples at {record.rate_hz:g} Hz; screening every effect at "
              f"every corner of {config.name}")
     report = car_report(record, config, find_car_effect(record, config))

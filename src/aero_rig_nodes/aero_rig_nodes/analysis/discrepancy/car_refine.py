@@ -33,16 +33,14 @@ from ..measured import MeasuredRecord
 from .car_resolution import NEGLIGIBLE_SHARE, REMNANT_SHARE, below_resolution
 from .refine import standard_errors
 from .residual import autocorrelation, spectrum_peak
-from .car_screen import SENSOR_FAULTS, CarCandidate, CarResidual, Explained, PlacedTerm, screen_car, term_response
+from .car_screen import (FIT_WINDOW_S, SENSOR_FAULTS, CarCandidate, CarResidual, Explained, PlacedTerm, screen_car,
+                         term_response)
 
 __all__ = ["RefinedCandidate", "CarFinding", "refine_car", "find_car_effect", "explain", "channel_change", "MAX_EFFECTS",
            "REFINE_SHARE", "MAX_REFINED", "NEGLIGIBLE_SHARE"]
 
 REFINE_SHARE, MAX_REFINED, MAX_EVALUATIONS = 0.3, 4, 40
-# A trial of a fit simulates at most this much of the fit part (the one-corner loop fits 8 s):
-# on a 70 s record at 500 Hz with a bump stop the pass took 128 s fitting all 49 s of its fit
-# part, FIT_WINDOW_S later; the scores (fit and held-out) are always over the whole parts.
-FIT_WINDOW_S = 20.0
+
 # least_squares' relative tolerances on the cost and the step: the noise decides a candidate
 # far above 1e-5 of the cost (scipy's default 1e-8: on an 8 s record with a bump stop the pass
 # took 33.7 CPU-s against 29.0, for the same fit to 1e-7).

@@ -25,9 +25,9 @@ __all__ = ["car_report", "car_summary_text", "rerun_table", "rerun_text", "inter
 
 
 def _held_out_rms(record: MeasuredRecord, res: CarResidual) -> dict[str, float]:
-    start = int(FIT_FRACTION * len(record))
-    return {ch: float(np.sqrt(np.mean((record[ch][start:] - res.base[start:, j]) ** 2)))
-            for j, ch in enumerate(res.channels)}
+    """Record minus model over the held-out end (a zero-unknown channel about its own mean)."""
+    r = res.w0[res.hold] * res.sigma
+    return {ch: float(np.sqrt(np.mean(r[:, j] ** 2))) for j, ch in enumerate(res.channels)}
 
 
 def interval(value: float, se: float) -> list[float]:
@@ -63,6 +63,7 @@ def car_report(record: MeasuredRecord, config: VehicleConfig, finding: CarFindin
         "signature": finding.signature,
         "channels": channels,
         "model": {"car": config.name, "linear": True, "not_modelled": list(config.nonlinear)},
+        "zero_unknown": after.zero_offsets,
     }
 
 
@@ -93,6 +94,9 @@ def car_summary_text(report: dict[str, Any]) -> str:
         lines.append(f"- negligible: {small['name']} at {small['where']} ({values}): held, but below the practical "
                      f"resolution ({100 * RESOLUTION:g} % of the quantity it corrects, or no channel changed by "
                      f"{NEGLIGIBLE_SHARE:g} of its noise)")
+    for channel, offset in report.get("zero_unknown", {}).items():
+        lines.append(f"- {channel}: its zero not the contract's, an offset fitted ({offset:.4g} {UNITS[channel]}); "
+                     "its static level is no evidence")
     left_out = report["model"]["not_modelled"]
     if left_out:
         lines.append(f"- the nominal is the linear car: the file's nonlinear parts ({', '.join(left_out)}) "

@@ -48,9 +48,13 @@ from .car_noise import noise_floor
 from .residual import noise_sigma
 from .screen import force_matrix, screen_points
 
-__all__ = ["PlacedTerm", "CarCandidate", "CarResidual", "Explained", "SENSOR_FAULTS", "screen_car", "sensor_model", "term_response", "min_gain", "FIT_FRACTION", "NOT_ON_THE_CAR"]
+__all__ = ["PlacedTerm", "CarCandidate", "CarResidual", "Explained", "SENSOR_FAULTS", "screen_car", "sensor_model", "term_response", "min_gain", "FIT_FRACTION", "FIT_WINDOW_S", "NOT_ON_THE_CAR"]
 
 FIT_FRACTION = 0.7
+# A fit's trials simulate at most this much of the fit part (the one-corner loop fits 8 s):
+# on a 70 s record at 500 Hz with a bump stop the pass took 128 s fitting all 49 s of its fit
+# part, 54-64 s with 20; the scores (fit and held-out) are always over the whole parts.
+FIT_WINDOW_S = 20.0
 NOT_ON_THE_CAR = ("guide_friction",)
 SENSOR_FAULTS = {"sensor_gain": "gain_error", "sensor_offset": "offset"}   # kind -> its parameter
 TERM_STEPS = 10.0
@@ -125,24 +129,45 @@ class CarResidual:
         self.out = self.run(self.sim)
         labels = list(self.out.labels)
         self.rows = [labels.index(label) for label in channels.values()]
-        self.base = self.channels_of(self.out)
-        residual = np.column_stack([record[ch] for ch in channels]) - self.base
+        n = len(record)
+        self.fit = np.arange(n) < int(FIT_FRACTION * n)
+        self.hold = ~self.fit
+        # Channels whose zero is not the contract's (``meta["zero_unknown"]``): each compared
+        # about its own mean over the first samples a fit sees, record and model alike (their
+        # offset fitted exactly for every model; the static sag on them is no evidence).
+        self.zero_unknown = [j for j, ch in enumerate(self.channels) if ch in record.meta.get("zero_unknown", ())]
+        self._n_mean = min(int(self.fit.sum()), int(round(FIT_WINDOW_S / self.dt)))
+        measured = np.column_stack([record[ch] for ch in channels])
+        raw = self._raw_channels(self.out)
+        self.zero_offsets = {self.channels[j]: float(np.mean(measured[:self._n_mean, j] - raw[:self._n_mean, j]))
+                             for j in self.zero_unknown}
+        self.base = self._about_zero(raw)
+        residual = self._about_zero(measured) - self.base
         self.sigma = sigma if sigma is not None else np.array(
             [noise_sigma(residual[:, j], record.rate_hz) for j in range(residual.shape[1])])
         self.w0 = residual / self.sigma
         self.floor = noise_floor(record, self.sim.sysc, self.rows, self.sigma)   # a perfect model's mean square
-        n = len(record)
-        self.fit = np.arange(n) < int(FIT_FRACTION * n)
-        self.hold = ~self.fit
         self._responses: dict[str, ModalSimulator] = {}
 
-    def channels_of(self, result) -> NDArray[np.float64]:
-        """The record's channels (N, m) of a simulation, as the explained sensors read them."""
+    def _raw_channels(self, result) -> NDArray[np.float64]:
         out = np.array(result.outputs[:, self.rows])
         for kind, channel, value in self.explained.sensors:
             j = self.channels.index(channel)
             out[:, j] = sensor_model(kind, value, out[:, j])
         return out
+
+    def _about_zero(self, y: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``y`` with the zero-unknown channels about their mean over the first samples."""
+        if self.zero_unknown:
+            y = np.array(y, float)
+            cols = self.zero_unknown
+            y[:, cols] -= y[:self._n_mean, cols].mean(axis=0)
+        return y
+
+    def channels_of(self, result) -> NDArray[np.float64]:
+        """The record's channels (N, m) of a simulation, as the explained sensors read them
+        (a zero-unknown channel about its own mean)."""
+        return self._about_zero(self._raw_channels(result))
 
     def run(self, sim: CarEffectSimulator, upto: int | None = None):
         """``sim`` on this record's inputs (its first ``upto`` samples), as the nominal ran."""
@@ -168,7 +193,7 @@ class CarResidual:
             c, d = np.asarray(sysc.C)[self.rows], np.asarray(sysc.D)[np.ix_(self.rows, cols)]
             self._responses[corner] = ModalSimulator(ad, bd[:, cols], c, d)
         x0 = np.linalg.solve(np.asarray(sysc.A), -np.asarray(sysc.B)[:, cols] @ forces[0])
-        return np.asarray(self._responses[corner].run(forces, x0)) / self.sigma
+        return self._about_zero(np.asarray(self._responses[corner].run(forces, x0))) / self.sigma
 
 
 def _screen_one(res: CarResidual, effect: Effect, corner: str) -> CarCandidate | None:
