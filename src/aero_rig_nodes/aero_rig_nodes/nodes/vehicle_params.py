@@ -60,9 +60,7 @@ class Vehicle:
             if nonlinear:
                 raise NodeConfigError("parameter nonlinear = true with car_effects_file: the truth car is the linear "
                                       "car with its effects (put the nonlinear parts in the effects file)")
-            trim = self.loader_trim_N(dt_s) if np.any(self.config.trim_downforce_N) else np.zeros(
-                len(self.config.loader_names))
-            return TruthFullCar(self.config, self.effects, dt_s, trim)
+            return TruthFullCar(self.config, self.effects, dt_s, self.loader_trim_N(dt_s))
         if self.effects:
             from aero_rig_nodes.physics.effects.truth_car import TruthCar
 
@@ -79,9 +77,9 @@ class Vehicle:
 
     def loader_trim_N(self, dt_s: float) -> np.ndarray:
         """Each loader's trim load [N]: what the static equilibrium already carries."""
-        from aero_rig_nodes.physics.vehicle.loader import CarAeroLoads
+        from aero_rig_nodes.physics.vehicle.loader import loader_trim_N
 
-        return CarAeroLoads(self.config, dt_s).trim_N
+        return loader_trim_N(self.config, dt_s)
 
     def value(self, name: str) -> float:
         """The present value of one of the car's parameters (its node parameter name)."""

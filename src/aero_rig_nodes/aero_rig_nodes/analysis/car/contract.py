@@ -25,21 +25,14 @@ from __future__ import annotations
 import numpy as np
 
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
-from aero_rig_nodes.physics.vehicle.loader import CarAeroLoads
+from aero_rig_nodes.physics.vehicle.loader import loader_trim_N
 from aero_rig_nodes.physics.vehicle.statics import trim_outputs
 
 from ..measured import MeasuredRecord
 from ..measured_car import CORNERS, LOADERS, validate_car
 from .record import CarRecord
 
-__all__ = ["contract_from_car_record", "loader_trim_N"]
-
-
-def loader_trim_N(config: VehicleConfig, dt_s: float) -> np.ndarray:
-    """The loaders' trim loads the run's plant was trimmed under (none without loaders' aero)."""
-    if not np.any(config.trim_downforce_N):
-        return np.zeros(len(config.loader_names))
-    return CarAeroLoads(config, dt_s).trim_N
+__all__ = ["contract_from_car_record"]
 
 
 def contract_from_car_record(rec: CarRecord, config: VehicleConfig) -> MeasuredRecord:

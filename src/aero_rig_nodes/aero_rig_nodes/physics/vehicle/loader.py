@@ -55,7 +55,7 @@ from .aero_terms import aero_terms
 from .config import VehicleConfig
 from .geometry import LoaderSplit
 
-__all__ = ["LoaderLoad", "WakeBank", "CarAeroLoads", "LoaderModel", "actuator_pole"]
+__all__ = ["LoaderLoad", "WakeBank", "CarAeroLoads", "LoaderModel", "actuator_pole", "loader_trim_N"]
 
 
 class LoaderLoad(NamedTuple):
@@ -350,3 +350,11 @@ class LoaderModel:
         """``step`` from a ``CarState`` (the plant's ``current``)."""
         return self.step(state.chassis_disp, state.chassis_vel, state.chassis_acc, state.ride_height_change_m,
                          speed_mps, longitudinal_acc_mps2, lateral_acc_mps2)
+
+
+def loader_trim_N(config: VehicleConfig, dt_s: float) -> NDArray[np.float64]:
+    """Each loader's trim load [N, down]: what the plant's trim equilibrium carries (none for a
+    car without trim downforce: the loaders off, ``aero_model none``)."""
+    if not np.any(config.trim_downforce_N):
+        return np.zeros(len(config.loader_names))
+    return CarAeroLoads(config, dt_s).trim_N
