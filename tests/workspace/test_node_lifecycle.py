@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import signal
+import sys
 
 import pytest
 
@@ -37,3 +38,25 @@ def test_invalid_parameter_exits_nonzero_naming_it(procs, executable, override):
     assert proc.returncode == 2, err
     assert override.split(":=")[0] in err
     assert "Traceback" not in err
+
+
+def test_a_teardown_hung_with_the_gil_held_ends_by_the_exit_watchdog(procs, ros_context):
+    """rclpy's destroy_node hanging in C (GIL held) at exit: the process leaves by SIGALRM within
+    the watchdog's time, every thread's stack on stderr, instead of waiting to be SIGKILLed."""
+    import time
+    from pathlib import Path
+
+    from aero_rig_nodes.nodes.lifecycle import EXIT_WATCHDOG_S
+    from aero_rig_nodes.run.verdict import EXIT_WATCHDOG_SIGNAL
+
+    script = Path(__file__).with_name("hung_teardown_node.py")
+    proc = procs.start([sys.executable, str(script)])
+    assert wait_for_node(ros_context, "aero_load"), proc.stderr.read() if proc.poll() is not None else ""
+    start = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    code = proc.wait(timeout=4 * EXIT_WATCHDOG_S)
+    took = time.monotonic() - start
+    err = proc.stderr.read()
+    assert code == -EXIT_WATCHDOG_SIGNAL, err
+    assert "in destroy_node" in err  # faulthandler's stack names where it hung
+    assert took >= EXIT_WATCHDOG_S - 0.5, took  # armed after the stop, not before

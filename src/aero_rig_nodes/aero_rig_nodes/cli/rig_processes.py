@@ -106,6 +106,7 @@ def stop_nodes(nodes: list[NodeProcess], timeout_s: float = STOP_TIMEOUT_S, spin
     last messages acknowledged and its DDS participant gone, takes ~0.5 s: nine in a row were
     4-5 s of every run). Exit codes by node name (None: never started)."""
     from aero_rig_nodes.nodes.lifecycle import STACKS_SIGNAL  # the nodes register its stack dump
+    from aero_rig_nodes.run.verdict import EXIT_WATCHDOG_SIGNAL
 
     running = [n for n in nodes if n.proc is not None and n.proc.poll() is None]
     for node in running:
@@ -127,5 +128,7 @@ def stop_nodes(nodes: list[NodeProcess], timeout_s: float = STOP_TIMEOUT_S, spin
     for node in running:
         if node.proc.poll() is None:
             os.kill(node.proc.pid, signal.SIGKILL)
-        node.proc.wait()
+        if node.proc.wait() == -EXIT_WATCHDOG_SIGNAL:
+            print(f"[bringup] {node.node_name}: rclpy's teardown hung at exit, after its work ended; it left by "
+                  "its exit watchdog (its stacks above)", file=sys.stderr)
     return {n.node_name: (None if n.proc is None else n.proc.returncode) for n in nodes}

@@ -8,6 +8,8 @@
   and the bag logger closes its bag, all while the context is still valid (rclpy's
   own handlers shut the context at once: callbacks then die with RCLError
   tracebacks and the last messages are lost).
+* After a good stop, rclpy's teardown runs under an exit watchdog (SIGALRM, below): a
+  teardown that hangs in C cannot keep a finished node alive until bringup kills it.
 * Started by the rig supervisor (``AERO_RIG_SUPERVISOR_PID`` set), the node asks the
   kernel for SIGTERM when its parent dies (PR_SET_PDEATHSIG): a killed supervisor
   leaves no orphans.
@@ -20,7 +22,6 @@ import json
 import os
 import signal
 import sys
-import threading
 from typing import Callable, Sequence
 
 import rclpy
@@ -31,6 +32,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from aero_rig_nodes.nodes.common import NodeConfigError
+from aero_rig_nodes.run.verdict import EXIT_WATCHDOG_SIGNAL
 
 __all__ = ["run_node", "make_executor", "spin_until_stopped", "check_node_parameters", "SUPERVISOR_PID_ENV",
            "STACKS_SIGNAL"]
@@ -147,7 +149,8 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
     """Build the node, spin it until a signal or its own stop, shut it down cleanly.
 
     With ``--help`` before ``--ros-args`` it prints ``help_text()`` (``node_help``) and exits 0
-    instead: no rclpy, no node."""
+    instead: no rclpy, no node. It owns the process (an executable's main): its signal handlers,
+    and after a good stop the exit watchdog, which ends the process ``EXIT_WATCHDOG_S`` later."""
     argv = list(sys.argv if args is None else args)
     if help_text is not None:
         from aero_rig_nodes.nodes.node_help import wants_help
@@ -188,30 +191,27 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
         print(f"error: {err}", file=sys.stderr)
         return 2
     finally:
-        if node is not None and not _destroyed_within(node, DESTROY_TIMEOUT_S):
-            # rclpy's destroy_node once blocked for good at exit on a loaded machine (in its type
-            # description service), after the node had stopped and its outputs were out: the
-            # process leaves without it, saying so, rather than be killed as a hung node.
-            print(f"{node.get_name()}: rclpy's destroy_node did not return within {DESTROY_TIMEOUT_S:g} s at "
-                  "exit; leaving without it (the run's work was done)", file=sys.stderr)
-            sys.stdout.flush()
-            sys.stderr.flush()
-            os._exit(int(getattr(node, "exit_code", 0)))
+        if node is not None:
+            _arm_exit_watchdog(node)
+            node.destroy_node()
         rclpy.try_shutdown()
 
 
-DESTROY_TIMEOUT_S = 3.0
+# rclpy's teardown at exit (destroy_node, then the context) once in a few hundred exits blocked
+# for good on a loaded machine, in C++ with the GIL held (in destroy_when_not_in_use of the node,
+# later of a service), after the node had stopped and its outputs were out. No Python timeout
+# can end a call that holds the GIL, so the watchdog is the kernel's: a SIGALRM whose handler is
+# faulthandler's (every thread's stack on stderr, no GIL needed), chained to the default action,
+# which ends the process. The supervisor reads that exit (-SIGALRM) as "left without rclpy's
+# teardown, the work done" (run.verdict); the next run on the domain waits out the DDS lease of
+# the participant left behind, as after a crash (cli.run_station.other_rig).
+EXIT_WATCHDOG_S = 5.0
 
 
-def _destroyed_within(node: Node, timeout_s: float) -> bool:
-    """``node.destroy_node()`` on a daemon thread; whether it returned within ``timeout_s``."""
-    done = threading.Event()
-
-    def destroy() -> None:
-        try:
-            node.destroy_node()
-        finally:
-            done.set()
-
-    threading.Thread(target=destroy, name="destroy_node", daemon=True).start()
-    return done.wait(timeout_s)
+def _arm_exit_watchdog(node: Node, seconds: float = EXIT_WATCHDOG_S) -> None:
+    """From here to the process's end, at most ``seconds``: only for a node whose work ended well
+    (any other exit code is a failure anyway, and bringup's own SIGKILL says so)."""
+    if int(getattr(node, "exit_code", 0)) != 0:
+        return
+    faulthandler.register(EXIT_WATCHDOG_SIGNAL, all_threads=True, chain=True)
+    signal.setitimer(signal.ITIMER_REAL, seconds)

@@ -4,16 +4,21 @@ A run passes when every planned tick ran, nothing tripped or faulted, no input w
 rejected, no node left early or stopped badly and the recorder lost nothing. Anything
 else fails, and the reason is the first cause in this order (one line; what, where,
 when): operator abort, trip, fault, rejected input, early exit, recorder loss, ticks
-missing, bad exit code. Warnings (a VM stall in lockstep, slow start-up) are counted,
+missing, bad exit code. A node that stopped well but whose rclpy teardown hung at exit
+leaves by its exit watchdog's SIGALRM (nodes.lifecycle): that exit is noted, not failed, as
+its work (outputs out, bag closed) was done before the watchdog was armed. Warnings (a VM stall in lockstep, slow start-up) are counted,
 they do not fail a run: lockstep results do not depend on wall-clock time.
 """
 from __future__ import annotations
 
+import signal
+
 from .summary import RunSummary
 
-__all__ = ["decide", "EXIT_PASS", "EXIT_FAIL", "EXIT_USAGE", "exit_code"]
+__all__ = ["decide", "EXIT_PASS", "EXIT_FAIL", "EXIT_USAGE", "exit_code", "EXIT_WATCHDOG_SIGNAL"]
 
 EXIT_PASS, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
+EXIT_WATCHDOG_SIGNAL = signal.SIGALRM  # a node's exit watchdog: armed only after its work ended well
 
 
 def decide(summary: RunSummary, *, aborted_by: str | None = None,
@@ -67,11 +72,14 @@ def _judge(s: RunSummary, aborted_by: str | None, early: dict[str, int | None]) 
         return "fail", f"no test plan was announced; {s.ticks_completed:,} ticks ran"
     if s.ticks_completed < s.ticks_planned:
         return "fail", f"only {_progress(s)} ran"
-    bad = {node: code for node, code in s.exit_codes.items() if code != 0}
+    bad = {node: code for node, code in s.exit_codes.items() if code not in (0, -EXIT_WATCHDOG_SIGNAL)}
     if bad:
         return "fail", ", ".join(f"{node} stopped with exit code {code}" for node, code in bad.items())
     warned = sum(s.warnings.values())
     notes = [f"{warned} warning(s)"] if warned else []
+    unfinished = [node for node, code in s.exit_codes.items() if code == -EXIT_WATCHDOG_SIGNAL]
+    if unfinished:
+        notes.append(f"{', '.join(unfinished)} left without rclpy's teardown at exit")
     if s.parameter_changes:
         notes.append(f"{len(s.parameter_changes)} parameter change(s) while running")
     if s.saturated_ticks:
