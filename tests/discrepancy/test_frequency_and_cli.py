@@ -73,6 +73,17 @@ def test_cli_errors_are_one_line_and_exit_2(argv, needle, capsys) -> None:
     assert err.count("\n") == 0 and err.startswith("discrepancy: error:") and needle in err
 
 
+def test_an_option_is_never_taken_for_a_longer_one(tmp_path, capsys) -> None:
+    """'--params FILE' is not '--params-out FILE' (which would write over the nominal it names)."""
+    nominal = tmp_path / "nominal.yaml"
+    nominal.write_text("kept\n")
+    with pytest.raises(SystemExit) as stop:
+        main([str(tmp_path / "none.csv"), "--params", str(nominal), "--quiet"])
+    assert stop.value.code == 2
+    assert "unrecognized arguments: --params" in capsys.readouterr().err
+    assert nominal.read_text() == "kept\n"
+
+
 def test_cli_bad_nominal_names_the_key(tmp_path, capsys) -> None:
     bad = tmp_path / "bad.yaml"
     bad.write_text("quarter_car: {sprung_mass_kg: -1, unsprung_mass_kg: 8, tire_stiffness_Npm: 1,"

@@ -40,8 +40,9 @@ __all__ = ["main", "write_example"]
 
 
 def _parser() -> argparse.ArgumentParser:
+    # No abbreviations: "--params FILE" once meant --params-out and overwrote the nominal it named.
     p = argparse.ArgumentParser(prog="discrepancy", description=__doc__.split("\n\n")[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+                                formatter_class=argparse.RawDescriptionHelpFormatter, allow_abbrev=False)
     p.add_argument("input", nargs="?", help="measured CSV, rig bag folder, FRF CSV (--frequency) or 'paper-cfd'")
     p.add_argument("--write-example", metavar="CSV", help="write the worked-example record (docs/discrepancy.md) "
                    "and exit: 40 s at 1 kHz, a car with a bump stop and ground effect the nominal lacks, noise")
