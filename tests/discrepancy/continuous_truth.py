@@ -86,8 +86,10 @@ ROAD_GRID_HZ = 20000.0  # fine grid of the road / force splines (>= 10x any reco
 EFFECTS: dict[str, dict[str, float]] = {
     "ground_effect_chassis": {"aero_stiffness_Npm": 400.0},
     "ground_effect_road": {"aero_stiffness_Npm": 400.0},
+    "ground_effect_zero": {"aero_stiffness_Npm": 400.0},
     "damper_friction": {"friction_force_N": 40.0, "breakout_velocity_mps": 0.01},
     "frame_friction": {"friction_force_N": 30.0, "breakout_velocity_mps": 0.002},
+    "frame_stiction": {"kinetic_force_N": 20.0, "static_force_N": 30.0},
     "bump_stop": {"gap_m": 0.006, "stiffness_Npm": 20000.0},
     "damper_asymmetry": {"half_difference_Nspm": 300.0},
     "spring_error": {"factor": 1.2},
@@ -108,9 +110,17 @@ _EFFECT_DOCS = {
                              "rig floor; k_a > 0 = more downforce as the chassis drops. Part of aero_force_N.",
     "ground_effect_road": "F_down += -k_a ((y1 - r) - (y1_static - r(0))): ride height measured to the road "
                           "under the car. Part of aero_force_N.",
+    "ground_effect_zero": "F_down += -k_a y1: the same flat-floor ride height, but the downforce map referenced "
+                          "to the rig's zero (no aero load), as a map measured on the car at its design height "
+                          "would be: under the sag the steady downforce grows too, D = D0 / (1 - k_a (1/ks + "
+                          "1/kt)), and the car starts at that equilibrium. Part of aero_force_N.",
     "damper_friction": "S += Fc tanh(w / v_b), w = y2' - y1' (compression rate): a suspension force "
                        "(compression positive) opposing compression; the library's coulomb_friction form "
                        "with v_s = v_b.",
+    "frame_stiction": "the sprung mass's guide with a stick state, event by event: stuck (y1' = 0, the guide "
+                      "holding whatever force keeps it so) until that force passes Fs, then sliding against "
+                      "Fc sign(y1') until y1' = 0, where it sticks if the force to hold it is within Fs. "
+                      "Integrated segment by segment (solve_ivp events), not smoothed.",
     "frame_friction": "force on the sprung mass (y up) -Fg tanh(y1' / v_b): the guide of the sprung mass on "
                       "the rig frame, opposing its absolute velocity. Not in any channel but the motion.",
     "bump_stop": "S += k max(c - gap, 0), c = (y2 - y1) - D0/ks: compression from static equilibrium.",
@@ -140,7 +150,8 @@ _EFFECT_DOCS = {
 # effect, or None: no analogue (``expected_verdict``). The simulator never imports the library.
 LIBRARY_ANALOGUE: dict[str, str | None] = {
     "ground_effect_chassis": "ground_effect", "ground_effect_road": "ground_effect_road",
-    "damper_friction": "coulomb_friction", "frame_friction": "guide_friction", "bump_stop": "bump_stop",
+    "ground_effect_zero": "ground_effect_zero", "damper_friction": "coulomb_friction", "frame_friction": "guide_friction",
+    "frame_stiction": "guide_stiction", "bump_stop": "bump_stop",
     "damper_asymmetry": "damper_asymmetry", "spring_error": "spring_error", "damper_error": "damper_error",
     "sprung_mass_error": "sprung_mass_error", "unsprung_mass_error": "unsprung_mass_error",
     "tire_stiffness_error": "tire_stiffness_error", "tire_damping": "tire_damping",
@@ -349,14 +360,18 @@ class ContinuousQuarterCar:
         self.b1c = (0.665 * a1 + 0.835 * a2) - 0.5 * self.a1c                   # C - 0.5 numerator
         self.b0c = a1 * a2 - 0.5 * self.a0c
         self.m1 = self.ms + self.m_a
-        # static equilibrium under D0 (the no-aero zero is where gravity and preloads balance)
-        self.y2_static = -self.d0 / self.kt
-        self.y1_static = -self.d0 * (1.0 / self.ks + 1.0 / self.kt)
-        self.c_static = self.y2_static - self.y1_static  # = D0 / ks
+        # static equilibrium under D0 (the no-aero zero is where gravity and preloads balance);
+        # a zero-referenced ride-height map adds -k_a y1 there too: D = D0 + k_a D (1/ks + 1/kt)
+        k_zero = e["ground_effect_zero"]["aero_stiffness_Npm"] if "ground_effect_zero" in e else 0.0
+        self.d_static = self.d0 / (1.0 - k_zero * (1.0 / self.ks + 1.0 / self.kt))
+        self.y2_static = -self.d_static / self.kt
+        self.y1_static = -self.d_static * (1.0 / self.ks + 1.0 / self.kt)
+        self.c_static = self.y2_static - self.y1_static  # = D / ks
         self.sensor = "sensor_mode" in e
         self.mount = "damper_top_mount" in e
         self.n_states = 6 + (2 if self.sensor else 0) + (1 if self.mount else 0)
         self._i_mount = 6 + (2 if self.sensor else 0)
+        self.stick_mode = 0  # frame_stiction: 0 stuck, +1 / -1 sliding up / down (``simulate`` sets it)
 
     def initial_state(self, offset: tuple[float, float] | None = None) -> np.ndarray:
         x = np.zeros(self.n_states)
@@ -397,13 +412,18 @@ class ContinuousQuarterCar:
             ground -= e["ground_effect_chassis"]["aero_stiffness_Npm"] * (y1 - self.y1_static)
         if "ground_effect_road" in e:
             ground -= e["ground_effect_road"]["aero_stiffness_Npm"] * ((y1 - r) - self.y1_static)
+        if "ground_effect_zero" in e:
+            ground -= e["ground_effect_zero"]["aero_stiffness_Npm"] * y1
         down = self.d0 + circ + ground
+        fa = force(t)[0] if force is not None else 0.0
+        free = susp - down + fa  # the sprung mass's net force but the guide's
         frame = 0.0
+        if "frame_stiction" in e:  # stuck: whatever holds y1' = 0; sliding: Fc against the motion
+            frame = -free if self.stick_mode == 0 else -e["frame_stiction"]["kinetic_force_N"] * self.stick_mode
         if "frame_friction" in e:
             p = e["frame_friction"]
             frame = -p["friction_force_N"] * math.tanh(v1 / p["breakout_velocity_mps"])
-        fa = force(t)[0] if force is not None else 0.0
-        acc1 = (susp - down + frame + fa) / self.m1
+        acc1 = (free + frame) / self.m1
         acc2 = (tyre - susp - fa) / self.mu
         dx = [v1, v2, acc1, acc2, z2 / self.kr, (v1 - self.a0c * z1 - self.a1c * z2) / self.kr]
         sensor_q = 0.0
@@ -416,7 +436,8 @@ class ContinuousQuarterCar:
         if self.mount:
             dx.append(e["damper_top_mount"]["mount_stiffness_Npm"] * (w - x[self._i_mount] / self.cs))
         return dx, {"road": r, "susp": susp, "tyre": tyre, "circ": circ, "ground": ground, "down": down,
-                    "acc1": acc1, "acc2": acc2, "actuator": fa, "frame": frame, "sensor_q": sensor_q}
+                    "acc1": acc1, "acc2": acc2, "actuator": fa, "frame": frame, "sensor_q": sensor_q,
+                    "free": free}
 
     def atol(self) -> np.ndarray:
         # positions 1e-11 m, velocities 1e-9 m/s; wake states are O(y1'/a0) and O(y1'): 1e-9
@@ -442,14 +463,73 @@ def simulate(car: ContinuousQuarterCar, road: Signal, t_samples: np.ndarray, *, 
     def rhs(t, x):
         return car.evaluate(t, x, road, force)[0]
 
-    sol = solve_ivp(rhs, (0.0, float(t_samples[-1])), car.initial_state(initial_offset), method=method,
-                    t_eval=t_samples, rtol=rtol, atol=car.atol(), max_step=max_step)
-    if not sol.success:
-        raise RuntimeError(f"solve_ivp failed: {sol.message}")
-    x = sol.y.T
-    rows = [car.evaluate(float(t), xi, road, force)[1] for t, xi in zip(t_samples, x)]
+    x0 = car.initial_state(initial_offset)
+    if "frame_stiction" in car.effects:
+        x, modes, nfev = _stick_slip_segments(car, rhs, x0, t_samples, road, force, rtol, method, max_step)
+    else:
+        modes = np.zeros(t_samples.size, int)
+        sol = solve_ivp(rhs, (0.0, float(t_samples[-1])), x0, method=method,
+                        t_eval=t_samples, rtol=rtol, atol=car.atol(), max_step=max_step)
+        if not sol.success:
+            raise RuntimeError(f"solve_ivp failed: {sol.message}")
+        x, nfev = sol.y.T, int(sol.nfev)
+    rows = []
+    for t, xi, mode in zip(t_samples, x, modes):
+        car.stick_mode = int(mode)
+        rows.append(car.evaluate(float(t), xi, road, force)[1])
+    car.stick_mode = 0
     signals = {k: np.array([row[k] for row in rows]) for k in rows[0]}
-    return SimResult(t_samples, x, signals, time.perf_counter() - t0, int(sol.nfev))
+    return SimResult(t_samples, x, signals, time.perf_counter() - t0, nfev)
+
+
+def _stick_slip_segments(car: ContinuousQuarterCar, rhs, x0: np.ndarray, t_samples: np.ndarray, road: Signal,
+                         force: Signal | None, rtol: float, method: str, max_step: float
+                         ) -> tuple[np.ndarray, np.ndarray, int]:
+    """``frame_stiction``: one solve_ivp per stick or slide segment, each ended by its event
+    (stuck: |net force| reaches Fs; sliding: y1' back to 0, where it sticks if the force to hold
+    it is within Fs, else slides the other way). Starts stuck (at rest at equilibrium). Returns
+    the states and the mode at each sample."""
+    fs = car.effects["frame_stiction"]["static_force_N"]
+    free = lambda t, x: car.evaluate(t, x, road, force)[1]["free"]  # noqa: E731
+
+    def breaks_free(t, x):
+        return abs(free(t, x)) - fs
+    breaks_free.terminal, breaks_free.direction = True, 1.0
+
+    def stops(t, x):
+        return x[2]
+    stops.terminal = True
+
+    t_end, t, x = float(t_samples[-1]), 0.0, np.array(x0, float)
+    out, nfev, car.stick_mode = np.zeros((t_samples.size, x0.size)), 0, 0
+    modes = np.zeros(t_samples.size, int)
+    while True:
+        if car.stick_mode == 0:
+            x[2] = 0.0
+            event = breaks_free
+        else:
+            stops.direction = -float(car.stick_mode)
+            event = stops
+        keep = (t_samples >= t) & (t_samples <= t_end)
+        sol = solve_ivp(rhs, (t, t_end), x, method=method, t_eval=t_samples[keep], events=event, rtol=rtol,
+                        atol=car.atol(), max_step=max_step)
+        if not sol.success:
+            raise RuntimeError(f"solve_ivp failed: {sol.message}")
+        nfev += int(sol.nfev)
+        idx = np.flatnonzero(keep)[:len(sol.t)]  # no sample inside a short segment: none
+        if idx.size:
+            out[idx] = np.asarray(sol.y).T
+            modes[idx] = car.stick_mode
+        if sol.status != 1:  # reached the end
+            car.stick_mode = 0
+            return out, modes, nfev
+        t, x = float(sol.t_events[0][0]), np.array(sol.y_events[0][0], float)
+        if car.stick_mode == 0:
+            car.stick_mode = 1 if free(t, x) > 0 else -1
+        else:
+            x[2] = 0.0
+            net = free(t, x)
+            car.stick_mode = 0 if abs(net) <= fs else (1 if net > 0 else -1)
 
 
 def continuous_record(effects: Mapping[str, Mapping[str, float]] | None = None, *, duration_s: float = 20.0,
@@ -567,12 +647,19 @@ CATALOGUE: dict[str, Case] = {
     # single effects with a library analogue
     "ground_effect_chassis": Case({"ground_effect_chassis": _E["ground_effect_chassis"]}, {}, _fs("ground_effect")),
     "ground_effect_road": Case({"ground_effect_road": _E["ground_effect_road"]}, {}, _fs("ground_effect_road")),
+    "ground_effect_zero": Case({"ground_effect_zero": _E["ground_effect_zero"]}, {}, _fs("ground_effect_zero"),
+                               "the ride-height map referenced to the rig's zero, under the 0.17 m sag: one "
+                               "effect for the static shift (~68 N more downforce) and the dynamics"),
     "damper_friction": Case({"damper_friction": _E["damper_friction"]}, {}, _fs("coulomb_friction"),
                             "v_b = 10 mm/s"),
     "damper_friction_sharp": Case({"damper_friction": {"friction_force_N": 40.0, "breakout_velocity_mps": 0.001}},
                                   {}, _fs("coulomb_friction"), "v_b = 1 mm/s"),
     "frame_friction": Case({"frame_friction": _E["frame_friction"]}, {}, _fs("guide_friction"),
                            "friction of the sprung mass's guide, on its absolute velocity"),
+    "frame_stiction": Case({"frame_stiction": _E["frame_stiction"]}, {}, _fs("guide_stiction"),
+                           "the sprung mass's guide sticks at reversals: static 30 N over sliding 20 N"),
+    "frame_stiction_40s": Case({"frame_stiction": _E["frame_stiction"]}, {"duration_s": 40.0},
+                               _fs("guide_stiction"), "the same, 40 s at 1 kHz (the benchmark's record)"),
     "bump_stop": Case({"bump_stop": _E["bump_stop"]}, {}, _fs("bump_stop")),
     "bump_stop_500hz": Case({"bump_stop": _E["bump_stop"]}, {"rate_hz": 500.0}, _fs("bump_stop")),
     "bump_stop_chirp": Case({"bump_stop": {"gap_m": 0.003, "stiffness_Npm": 20000.0}}, {"road": "chirp"},
@@ -633,10 +720,16 @@ def library_equivalent(effects: Mapping[str, Mapping[str, float]], rig: RigParam
         out["ground_effect"] = {"aero_stiffness_Npm": e["ground_effect_chassis"]["aero_stiffness_Npm"]}
     if "ground_effect_road" in e:
         out["ground_effect_road"] = {"aero_stiffness_Npm": e["ground_effect_road"]["aero_stiffness_Npm"]}
+    if "ground_effect_zero" in e:
+        out["ground_effect_zero"] = {"aero_stiffness_Npm": e["ground_effect_zero"]["aero_stiffness_Npm"]}
     if "damper_friction" in e:
         p = e["damper_friction"]
         out["coulomb_friction"] = {"friction_force_N": p["friction_force_N"],
                                    "smoothing_velocity_mps": p["breakout_velocity_mps"]}
+    if "frame_stiction" in e:
+        p = e["frame_stiction"]
+        out["guide_stiction"] = {"sprung_friction_N": p["kinetic_force_N"],
+                                 "breakaway_ratio": p["static_force_N"] / p["kinetic_force_N"]}
     if "frame_friction" in e:
         p = e["frame_friction"]
         out["guide_friction"] = {"sprung_friction_N": p["friction_force_N"], "unsprung_friction_N": 0.0,

@@ -311,3 +311,15 @@ def test_catalogue_is_complete_and_consistent() -> None:
     # a library without an analogue makes the record unexplained
     assert expected_verdict({"cubic_spring": {}}, {}, {"bump_stop"}) == "unexplained"
     assert expected_verdict({"actuator_force": {}}, {"known_force": True}, set()) == "no significant effect"
+
+
+def test_a_zero_referenced_ride_height_map_starts_at_rest_at_its_own_sag() -> None:
+    """ground_effect_zero: at its equilibrium on a flat road every derivative is zero (the spring holds
+    D0 - k_a y1), the mean aero force there is D0 - k_a y1_static, more than D0 under the sag."""
+    car = ContinuousQuarterCar({"ground_effect_zero": {"aero_stiffness_Npm": 400.0}})
+    dx, sig = car.evaluate(0.0, car.initial_state(), flat_road(), None)
+    scale = {0: 1e-12, 1: 1e-12, 2: 1e-9, 3: 1e-9}
+    for i, tol in scale.items():
+        assert abs(dx[i]) < tol, (i, dx[i])
+    assert sig["down"] == pytest.approx(car.d0 - 400.0 * car.y1_static, rel=1e-12)
+    assert sig["down"] - car.d0 > 60.0

@@ -86,3 +86,37 @@ def test_effect_set_round_trip_and_errors_name_the_key(tmp_path) -> None:
     assert RigParams.from_yaml(path) == RIG          # the rig nodes' loader ignores the effects section
     rig, loaded = load_model(path)
     assert rig == RIG and loaded == eff
+
+
+def test_a_zero_referenced_ride_height_map_moves_the_equilibrium_by_the_force_balance() -> None:
+    """ground_effect_zero: the static sag and forces solve ks (y2 - y1) = D0 - k y1 (spring holds the
+    body's downforce at its own height), kt (0 - y2) = ks (y2 - y1) (tyre holds the spring), solved
+    here as a 2x2 linear system; about the equilibrium the dynamics are ground_effect's."""
+    from aero_rig_nodes.physics.aero import steady_downforce_N
+    from aero_rig_nodes.physics.effects import MODEL_OUTPUTS, static_outputs
+
+    rig = RigParams.paper()
+    qc, k = rig.quarter_car, 400.0
+    ks, kt, d0 = qc.suspension_stiffness_Npm, qc.tire_stiffness_Npm, steady_downforce_N(rig.wing)
+    # unknowns (y1, y2): -ks y1 + ks y2 = D0 - k y1 ... moved: (k - ks) y1 + ks y2 = D0; ks y1 - (ks + kt) y2 = 0
+    y1, y2 = np.linalg.solve([[k - ks, ks], [ks, -(ks + kt)]], [d0, 0.0])
+    got = dict(zip(MODEL_OUTPUTS, static_outputs(rig, EffectSet.from_dict({"ground_effect_zero": {
+        "aero_stiffness_Npm": k}}))))
+    assert got["sprung_disp_m"] == pytest.approx(y1, rel=1e-12)
+    assert got["unsprung_disp_m"] == pytest.approx(y2, rel=1e-12)
+    assert got["aero_force_N"] == pytest.approx(d0 - k * y1, rel=1e-12)
+    assert got["aero_force_N"] - d0 > 60.0  # the paper's car: ~68 N more under its 0.17 m sag
+    same = EffectSet.from_dict({"ground_effect": {"aero_stiffness_Npm": k}}).linear_terms().gains
+    assert np.array_equal(EffectSet.from_dict({"ground_effect_zero": {"aero_stiffness_Npm": k}}).linear_terms().gains,
+                          same)
+
+
+def test_a_ride_height_map_stiffer_than_the_springs_has_no_equilibrium() -> None:
+    from aero_rig_nodes.physics import PhysicsError
+    from aero_rig_nodes.physics.effects import static_outputs
+
+    rig = RigParams.paper()
+    qc = rig.quarter_car
+    series = 1.0 / (1.0 / qc.suspension_stiffness_Npm + 1.0 / qc.tire_stiffness_Npm)
+    with pytest.raises(PhysicsError, match="ground_effect_zero.*no static equilibrium"):
+        static_outputs(rig, EffectSet.from_dict({"ground_effect_zero": {"aero_stiffness_Npm": 1.01 * series}}))

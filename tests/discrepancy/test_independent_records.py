@@ -59,11 +59,16 @@ def test_a_nominal_record_is_no_significant_effect(name):
 
 # One record per library effect (the scoreboard runs the rest of the catalogue: a softer friction,
 # the other mass error, 500 Hz and chirp variants); friction at 5 mm/s is in the range-end test.
-SINGLES = ["ground_effect_chassis", "ground_effect_road", "damper_friction_sharp", "frame_friction",
+SINGLES = ["ground_effect_chassis", "ground_effect_road", "ground_effect_zero", "damper_friction_sharp", "frame_friction",
+           "frame_stiction",
            "bump_stop", "damper_asymmetry", "spring_error", "damper_error", "unsprung_mass_error",
            "tire_stiffness_error", "tire_damping", "cubic_spring", "lift_coefficient_error"]
 # The required accuracy (docs/discrepancy.md), relative, on the parameter that carries the effect.
 ACCURACY = {("ground_effect", "aero_stiffness_Npm"): 0.10, ("ground_effect_road", "aero_stiffness_Npm"): 0.10,
+            ("ground_effect_zero", "aero_stiffness_Npm"): 0.10,
+            # stick-slip: the sliding force to 2 %; the break-away ratio only shows where a stick ends
+            # in a break-away, and is weakly identified on a random road (-19 % on the 40 s record)
+            ("guide_stiction", "sprung_friction_N"): 0.02, ("guide_stiction", "breakaway_ratio"): 0.25,
             ("coulomb_friction", "friction_force_N"): 0.15, ("guide_friction", "sprung_friction_N"): 0.15}
 
 

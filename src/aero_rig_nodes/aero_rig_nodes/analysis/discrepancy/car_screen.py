@@ -55,7 +55,7 @@ FIT_FRACTION = 0.7
 # on a 70 s record at 500 Hz with a bump stop the pass took 128 s fitting all 49 s of its fit
 # part, 54-64 s with 20; the scores (fit and held-out) are always over the whole parts.
 FIT_WINDOW_S = 20.0
-NOT_ON_THE_CAR = ("guide_friction",)
+NOT_ON_THE_CAR = ("guide_friction", "guide_stiction", "damper_stiction")  # a lab rig's guides; stick-slip: one corner only
 SENSOR_FAULTS = {"sensor_gain": "gain_error", "sensor_offset": "offset"}   # kind -> its parameter
 TERM_STEPS = 10.0
 

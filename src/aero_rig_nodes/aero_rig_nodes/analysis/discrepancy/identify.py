@@ -161,6 +161,34 @@ def _baseline(problem: Problem, rule: SelectionRule) -> tuple[np.ndarray, ModelF
     return out0, baseline, infl0, decisions
 
 
+# Sets that are one model written twice: a ride-height map referenced to the zero differs from
+# one about the equilibrium only by the steady downforce at the sag, which a downforce error
+# spans too, so the pair is ground_effect + downforce_error (the record cannot tell the map's
+# reference apart from a steady downforce error: both are named in the decisions).
+_SAME_AS_WITH = {("ground_effect_zero", "downforce_error"): "ground_effect"}
+
+
+def _canonical(effects: EffectSet, decisions: list[str]) -> EffectSet:
+    for (name, beside), same in _SAME_AS_WITH.items():
+        if name in effects and beside in effects:
+            decisions.append(f"{name} with {beside} is {same} with another {beside} (indistinguishable in any "
+                             f"record: the reference of the map is a steady downforce); refined as {same}")
+            effects = effects.without(name).with_effect(same, effects.params(name))
+    return effects
+
+
+def _one_model_per_contact(effects: EffectSet) -> bool:
+    """No two of ``effects`` model the same friction contact (smooth and stick-slip friction of one
+    guide are alternatives: together they would only trade force between them)."""
+    seen: list[str] = []
+    for name in effects.names:
+        contacts = REGISTRY[name].contacts
+        if set(contacts) & set(seen):
+            return False
+        seen += contacts
+    return True
+
+
 class _Search:
     """The candidates of one identification: single effects from the screen, then pairs, each
     refined and tested against its parents (``accept``); every model tried is kept."""
@@ -203,7 +231,8 @@ class _Search:
                 s = best_single.added.with_effect(row["name"], {**REGISTRY[row["name"]].defaults(), **row["params"]})
                 if len(s) == 2 and all(set(s.names) != set(x.names) for x in starts):
                     starts.append(s)
-        pairs = [m for m in (self._refine(s) for s in starts) if m is not None]
+        starts = [_canonical(s, self.decisions) for s in starts]
+        pairs = [m for m in (self._refine(s) for s in starts if _one_model_per_contact(s)) if m is not None]
         # A pair must beat each of its effects alone: refine the singles not refined yet
         # (a parameter error only rides along if the effect alone fails against the pair).
         for m in pairs:

@@ -8,7 +8,7 @@ force it adds; ``linear_terms`` if it is linear) in a module here, decorate it w
 
 from aero_rig_nodes.physics.lazy import lazy_exports
 
-from . import aero_effects, parameter_errors, suspension, tyre  # noqa: F401  (registers the effects)
+from . import aero_effects, parameter_errors, stiction, suspension, tyre  # noqa: F401  (registers the effects)
 
 # The simulator (python-control, scipy.signal) loads on first use: the rig nodes list the
 # effects' parameters at start-up and need nothing else from here.

@@ -1,5 +1,6 @@
 """Aerodynamic effects beyond thin-plate Theodorsen in free air: ground effect (ride height to
-a fixed floor or to the road), a force lag, a steady downforce error."""
+a fixed floor, about the equilibrium or with its map referenced to the rig's zero; or to the
+road), a force lag, a steady downforce error."""
 
 from __future__ import annotations
 
@@ -29,6 +30,29 @@ class GroundEffect(Effect):
 
     def linear_terms(self, p: Mapping[str, float]) -> LinearTerms:
         return LinearTerms(gains=LinearTerms.gain("aero_N", "sprung_disp_m", -p["aero_stiffness_Npm"]))
+
+
+@register
+class ZeroReferencedGroundEffect(Effect):
+    """Ride-height-sensitive downforce to a fixed floor, its map referenced to the rig's zero
+    (no aero load), not to the equilibrium: ``-k_a y1`` with y1 from the zero. Under the
+    static sag (the paper's car: ~0.17 m) that is more steady downforce as well, so one
+    parameter moves the equilibrium (``lti.static_outputs``) and the dynamics (as
+    ``ground_effect``); about the equilibrium the two are the same."""
+
+    name = "ground_effect_zero"
+    description = ("ride-height-sensitive downforce to a fixed floor, the map referenced to the rig's zero: "
+                   "the steady downforce at the sag and the dynamics from one k_a")
+    acts_on = ("aero_N",)
+    parameters = (Parameter("aero_stiffness_Npm", "N/m", -50000.0, 50000.0, 0.0, 1000.0,
+                            "k_a = -dF_down/dy1, y1 from the rig's zero"),)
+
+    def force(self, s: Signals, p: Mapping[str, float]) -> Forces:
+        return Forces(aero_N=-p["aero_stiffness_Npm"] * s.sprung_disp_m)  # about the equilibrium
+
+    def linear_terms(self, p: Mapping[str, float]) -> LinearTerms:
+        k = p["aero_stiffness_Npm"]
+        return LinearTerms(gains=LinearTerms.gain("aero_N", "sprung_disp_m", -k), zero_ref_aero_stiffness_Npm=k)
 
 
 @register

@@ -125,20 +125,25 @@ class LinearTerms:
     ``gains``: (5, 6) matrix, forces ``FORCE_FIELDS`` = gains @ ``SIGNAL_INPUTS``;
     ``aero_lag_s``: first-order lag on the circulatory aero force;
     ``steady_downforce_N``: a change of the steady downforce D0 (static: it moves the
-    equilibrium and the mean aero force, not the dynamics about it).
+    equilibrium and the mean aero force, not the dynamics about it);
+    ``zero_ref_aero_stiffness_Npm``: the part of the ride-height stiffness (already in
+    ``gains`` for the dynamics) whose map is referenced to the contract's zero, not to the
+    equilibrium: at the static sag it adds downforce too (``lti.static_outputs``).
     """
 
     quarter_car: Mapping[str, float] = field(default_factory=dict)
     gains: np.ndarray = field(default_factory=lambda: np.zeros((len(FORCE_FIELDS), len(SIGNAL_INPUTS))))
     aero_lag_s: float = 0.0
     steady_downforce_N: float = 0.0
+    zero_ref_aero_stiffness_Npm: float = 0.0
 
     def __add__(self, other: "LinearTerms") -> "LinearTerms":
         qc = dict(self.quarter_car)
         for key, value in other.quarter_car.items():
             qc[key] = qc.get(key, 0.0) + value
         return LinearTerms(qc, self.gains + other.gains, self.aero_lag_s + other.aero_lag_s,
-                           self.steady_downforce_N + other.steady_downforce_N)
+                           self.steady_downforce_N + other.steady_downforce_N,
+                           self.zero_ref_aero_stiffness_Npm + other.zero_ref_aero_stiffness_Npm)
 
     @staticmethod
     def gain(force: str, signal: str, value: float) -> np.ndarray:
@@ -166,6 +171,9 @@ class Effect:
     parameters: ClassVar[tuple[Parameter, ...]] = ()
     # The Forces fields this effect can make non-zero (the simulator feeds back only these).
     acts_on: ClassVar[tuple[str, ...]] = ()
+    # Friction effects: the contacts they model ("suspension", "sprung_guide", ...). Two models of
+    # one contact are alternatives, not a pair (the search does not combine them).
+    contacts: ClassVar[tuple[str, ...]] = ()
 
     def force(self, s: Signals, p: Mapping[str, float]) -> Forces:
         raise NotImplementedError
@@ -178,6 +186,11 @@ class Effect:
         """Largest stiffness [N/m] and damping [N s/m] the force can show (nonlinear effects):
         the simulator sub-steps so that a force held over a step stays stable and accurate."""
         return 0.0, 0.0
+
+    def max_step_s(self, p: Mapping[str, float]) -> float:
+        """Longest (sub)step [s] the effect's scheme stays accurate on, whatever its slopes (a
+        stick-slip friction's transitions are resolved to a step); inf: no limit."""
+        return math.inf
 
     def screen_grid(self, name: str, s: Signals) -> np.ndarray | None:
         """Values of a nonlinear parameter ``name`` to try when screening on signals ``s``

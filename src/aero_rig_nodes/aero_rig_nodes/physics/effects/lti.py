@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..aero import TimeDomainModel, added_mass_kg, circulatory_ss, steady_downforce_N
-from ..errors import ParameterError
+from ..errors import ParameterError, PhysicsError
 from ..params import RigParams
 from ..quarter_car import OUTPUTS, SPRUNG_VEL
 from ..vehicle.config import VehicleConfig
@@ -47,12 +47,21 @@ def static_outputs(rig: RigParams, effects: EffectSet | None = None, aero: AeroM
     the sum. D = D0 (the wing's, unless ``aero="none"``) + the effects' steady-downforce
     change, on the quarter car with the effects' parameter changes: sprung -D (1/ks + 1/kt),
     unsprung -D / kt, tyre load change and aero force +D, compressions D / ks and D / kt.
-    Ride-height effects (ground effect) are defined about this point and add nothing here.
+    Ride-height effects defined about this point (ground effect) add nothing here; one whose
+    map is referenced to the zero (``ground_effect_zero``, stiffness k_z) adds -k_z y1 at
+    the sag as well: D = D' + k_z D (1/ks + 1/kt), D' the steady downforce above.
     """
     terms = (effects or EffectSet()).linear_terms()
     qc = terms.apply(rig.quarter_car)
     d = (steady_downforce_N(rig.wing) if aero != "none" else 0.0) + terms.steady_downforce_N
     ks, kt = qc.suspension_stiffness_Npm, qc.tire_stiffness_Npm
+    compliance = 1.0 / ks + 1.0 / kt
+    if terms.zero_ref_aero_stiffness_Npm:
+        gain = 1.0 - terms.zero_ref_aero_stiffness_Npm * compliance
+        if gain <= 0.0:  # the aero stiffness beats the springs: no equilibrium (the car bottoms out)
+            raise PhysicsError(f"ground_effect_zero: aero stiffness {terms.zero_ref_aero_stiffness_Npm:g} N/m "
+                               f"leaves no static equilibrium (ks, kt in series: {1.0 / compliance:g} N/m)")
+        d /= gain
     out = np.zeros(len(MODEL_OUTPUTS))
     for name, value in (("sprung_disp_m", -d * (1.0 / ks + 1.0 / kt)), ("unsprung_disp_m", -d / kt),
                         ("suspension_compression_m", d / ks), ("tire_compression_m", d / kt),

@@ -42,6 +42,7 @@ from .corner_terms import CORNER_SIGNALS, fold_gains, force_columns, signal_rows
 from .holds import sample_road_velocity
 from .simulate import substeps_for_mass
 from .stepping import held_forces
+from .stiction import refuse_stick_slip
 
 __all__ = ["CarEffect", "CarEffectSimulator", "CarSimResult", "car_with_effects", "car_substeps",
            "CAR_STIFFNESS_STEP", "CAR_DAMPING_STEP", "CAR_MAX_SUBSTEPS"]
@@ -169,6 +170,7 @@ class CarEffectSimulator:
             raise ParameterError(f"dt_s = {dt_s!r}: must be > 0")
         self.config, self.dt_s = config, float(dt_s)
         self.sysc, self.nonlinear = car_with_effects(config, effects)
+        refuse_stick_slip([(ce.effect, ce.params) for ce in self.nonlinear], "the whole car's simulator")
         self.labels = tuple(self.sysc.output_labels)
         self.substeps = int(substeps) if substeps else car_substeps(config, self.nonlinear, self.dt_s)
         if self.substeps < 1:

@@ -60,12 +60,12 @@ def _substeps_for(rig: RigParams, effects: EffectSet, dt_s: float) -> int:
 def substeps_for_mass(mu: float, nonlinear: Sequence[tuple[Effect, Mapping[str, float]]], dt_s: float, *,
                       stiffness_step: float = STIFFNESS_STEP, damping_step: float = DAMPING_STEP) -> int:
     """Sub-steps per step for nonlinear effects held on a wheel of mass ``mu`` [kg] (the
-    limits above unless given, from each effect's ``max_slope``); at most 64."""
+    limits above unless given, from each effect's ``max_slope``, and its ``max_step_s``); at most 64."""
     need = 1
     for effect, p in nonlinear:
         k, c = effect.max_slope(p)
         need = max(need, math.ceil(dt_s * math.sqrt(max(k, 0.0) / mu) / stiffness_step),
-                   math.ceil(dt_s * c / mu / damping_step))
+                   math.ceil(dt_s * c / mu / damping_step), math.ceil(dt_s / effect.max_step_s(p) - 1e-9))
     return int(min(need, 64))
 
 

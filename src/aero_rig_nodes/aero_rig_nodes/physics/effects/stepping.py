@@ -78,6 +78,10 @@ def held_forces(effects: Sequence[EffectParams], step: NDArray[np.float64], firs
     forces = np.zeros((k_var, n_steps, len(fields)))
     snaps = np.zeros((k_var, n_steps // period, nx)) if snapshots else None
     columns = list(enumerate(fields))
+    if any(getattr(effect, "stick_slip", False) for effect, _ in effects[0]):
+        _step_stick(effects, step, first, base, road, rvel, columns, period, forces,
+                    None if snaps is None else snaps)
+        return forces, snaps
     if k_var == 1:
         _step_one(effects[0], step[0], first[0], base[0], road, rvel, columns, period, forces[0],
                   None if snaps is None else snaps[0])
@@ -244,6 +248,80 @@ def _step_batch(effects: EffectParams, step: NDArray[np.float64], first: NDArray
                         tail[col] += value
             maps[(start + j) % period == 0](operands[j], heads[j + 1])
         buf.flush(start, stop, forces, snaps)
+
+
+def _step_stick(effects: Sequence[EffectParams], step: NDArray[np.float64], first: NDArray[np.float64],
+                base: NDArray[np.float64], road: NDArray[np.float64], rvel: NDArray[np.float64],
+                columns: list[tuple[int, int]], period: int, forces: NDArray[np.float64],
+                snaps: NDArray[np.float64] | None) -> None:
+    """K variants with stick-slip friction (``stiction``): ``forces`` (K, N, nf), ``snaps``
+    (K, N // period, n) in place, variant by variant (``_stick_one``)."""
+    for i, variant in enumerate(effects):
+        _stick_one(variant, step[i], first[i], base[i], road, rvel, columns, period, forces[i],
+                   None if snaps is None else snaps[i])
+
+
+def _stick_one(effects: EffectParams, step: NDArray[np.float64], first: NDArray[np.float64],
+               base: NDArray[np.float64], road: NDArray[np.float64], rvel: NDArray[np.float64],
+               columns: list[tuple[int, int]], period: int, forces: NDArray[np.float64],
+               snaps: NDArray[np.float64] | None) -> None:
+    """One variant with stick-slip friction. The other effects' forces are held as elsewhere;
+    then each friction element's force is solved over the step (``stiction`` module
+    docstring): its sliding velocity at the step's end is affine in the forces, v = v_free
+    + G f, and the elements are solved one after the other (twice when there are two).
+    Per step two small products in numpy, the rest on Python floats (no quiet stretches:
+    friction is seldom zero)."""
+    from .base import FORCE_FIELDS
+
+    n_steps, nx = base.shape[0], step.shape[0]
+    col_of = {field_i: nx + col for col, field_i in columns}
+    explicit = [(e, p) for e, p in effects if not getattr(e, "stick_slip", False)]
+    cols, sels, bounds = [], [], []  # per element: z column, velocity weights, (kinetic, static)
+    for effect, p in effects:
+        if getattr(effect, "stick_slip", False):
+            for e in effect.elements:
+                cols.append(col_of[FORCE_FIELDS.index(e.field)])
+                sels.append(e.velocity)
+                bounds.append((p[e.kinetic], p[e.kinetic] * p["breakaway_ratio"]))
+    sel = np.array(sels, float).T                                        # (4, ne)
+    rows = [sel.T @ m[:_N_MECH] for m in (step, first)]                  # (ne, n + nf): v(k+1) from [x; f]
+    gains = [r[:, cols].tolist() for r in rows]                          # G[i][j] = dv_i / df_j
+    if any(g[i][i] >= 0.0 for g in gains for i in range(len(cols))):
+        raise ValueError("a stick-slip element's force does not slow its own sliding velocity over a step")
+    v_road = np.vstack([base[1:], base[-1:]]) @ sel                      # (N, ne): the road's part at k+1
+    sweeps = 2 if len(cols) > 1 else 1
+    elements = range(len(cols))
+    stuck = [True] * len(cols)  # from rest: every contact starts stuck
+    x = np.zeros(nx)
+    z = np.zeros(nx + len(columns))
+    for k in range(n_steps):
+        if snaps is not None and k % period == 0:
+            snaps[k // period] = x
+        z[:nx] = x
+        z[nx:] = 0.0
+        if explicit:
+            m0, m1, m2, m3 = (base[k] + x[:_N_MECH]).tolist()
+            sig = Signals(_F64(m0), _F64(m1), _F64(m2), _F64(m3), road[k], rvel[k])
+            for effect, p in explicit:
+                out = effect.force(sig, p)
+                for col, field_i in columns:
+                    if out[field_i] is not _ZERO:
+                        z[nx + col] += out[field_i]
+        which = 1 if k % period == 0 else 0
+        v_free = (rows[which] @ z + v_road[k]).tolist()
+        g = gains[which]
+        held = [0.0] * len(cols)
+        for _ in range(sweeps):
+            for i in elements:
+                v = v_free[i] + sum(g[i][j] * held[j] for j in elements if j != i)
+                need = -v / g[i][i]
+                bound = bounds[i][1] if stuck[i] else bounds[i][0]
+                held[i] = min(max(need, -bound), bound)
+                stuck[i] = abs(need) <= bound
+        for i in elements:
+            z[cols[i]] += held[i]
+        forces[k] = z[nx:]
+        x = (first if which else step) @ z
 
 
 def _product(m: NDArray[np.float64]) -> Map:

@@ -88,6 +88,7 @@ class CoulombFriction(Effect):
     The simulator sub-steps when the slope Fc / v_s would make the held force unstable."""
 
     name = "coulomb_friction"
+    contacts = ("suspension",)
     description = "dry suspension friction Fc tanh(w / v_s), break-out sharpness v_s fitted"
     acts_on = ("suspension_N",)
     parameters = (Parameter("friction_force_N", "N", 0.0, 500.0, 0.0, 20.0, "break-out friction force Fc"),
@@ -112,6 +113,7 @@ class GuideFriction(Effect):
     between the masses. Forces positive down, so a mass moving up is pushed down."""
 
     name = "guide_friction"
+    contacts = ("sprung_guide", "unsprung_guide")
     description = "dry friction of the sprung and unsprung masses on the rig's guides (to ground)"
     acts_on = ("sprung_N", "unsprung_N")
     parameters = (Parameter("sprung_friction_N", "N", 0.0, 500.0, 0.0, 20.0, "sprung-mass guide friction"),

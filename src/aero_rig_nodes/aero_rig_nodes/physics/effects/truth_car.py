@@ -18,6 +18,7 @@ from ..errors import ParameterError
 from ..params import RigParams
 from ..quarter_car import OUTPUTS, SPRUNG_VEL, CornerState
 from ..response import static_tire_load_N
+from .stiction import refuse_stick_slip
 from ..vehicle.config import VehicleConfig
 from ..vehicle.discrete import CarState
 from .base import FORCE_FIELDS, Signals
@@ -47,6 +48,7 @@ class TruthQuarterCar:
             raise ParameterError("TruthQuarterCar: aero = 'sampled' is the offline twin of the node loop; "
                                  "the streaming car takes the loader's force with aero = 'external'")
         self._sim = EffectSimulator(rig, effects, dt_s, aero=aero, model=model, substeps=substeps)
+        refuse_stick_slip(self._sim._nonlinear, "the streaming quarter car")
         self.rig, self.effects, self.dt_s = rig, self._sim.effects, self._sim.dt_s
         self.static_tire_load_N = static_tire_load_N(rig, with_downforce=aero != "none")
         self._ad, self._bd = self._sim._ad, self._sim._bd
