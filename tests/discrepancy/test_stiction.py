@@ -59,8 +59,31 @@ def test_variants_in_a_batch_are_each_the_same_as_alone():
         assert np.array_equal(sim.run(r).outputs, batch.outputs)
 
 
-def test_transitions_are_resolved_to_sub_steps_and_streaming_cars_refuse_it():
+def test_transitions_are_resolved_to_sub_steps_and_the_whole_car_refuses_it():
+    from aero_rig_nodes.physics.effects import CarEffect, CarEffectSimulator, get_effect
+    from aero_rig_nodes.physics.vehicle import CarParams, VehicleConfig
+
     effects = EffectSet.from_dict({"guide_stiction": {"sprung_friction_N": 20.0}})
     assert EffectSimulator(RigParams.paper(), effects, DT).substeps == round(DT / STICK_STEP_S)
-    with pytest.raises(ParameterError, match="guide_stiction: stick-slip friction runs in the offline"):
-        TruthQuarterCar(RigParams.paper(), effects, DT)
+    config = VehicleConfig.from_car_params(CarParams.named("f4_single_seater"))
+    sticky = CarEffect(get_effect("damper_stiction"), "RL", {"friction_force_N": 30.0, "breakaway_ratio": 1.0})
+    with pytest.raises(ParameterError, match="damper_stiction: stick-slip friction runs in the .*not in the whole car"):
+        CarEffectSimulator(config, [sticky], DT)
+
+
+@pytest.mark.parametrize("effects", [
+    {"guide_stiction": {"sprung_friction_N": 20.0, "breakaway_ratio": 1.5}},
+    {"damper_stiction": {"friction_force_N": 40.0, "breakaway_ratio": 1.2},
+     "wheel_guide_stiction": {"unsprung_friction_N": 5.0, "breakaway_ratio": 2.0}}])
+def test_the_streaming_car_is_the_offline_one(effects):
+    """The plant node's truth car steps the same contacts as the offline kernel: its rows equal
+    ``EffectSimulator(aero="external")`` shifted by one sample (as for every other effect)."""
+    _, _, r = _sine(2.0)
+    rig, eff = RigParams.paper(), EffectSet.from_dict(effects)
+    offline = EffectSimulator(rig, eff, DT, aero="external").run(r)
+    car = TruthQuarterCar(rig, eff, DT)
+    streamed = np.array([car.step(float(x)).sprung_disp_m for x in r])
+    assert np.allclose(streamed[:-1], offline["sprung_disp_m"][1:], rtol=0, atol=1e-12)
+    car.reset()
+    again = np.array([car.step(float(x)).sprung_disp_m for x in r])
+    assert np.array_equal(again, streamed)

@@ -266,32 +266,20 @@ def _stick_one(effects: EffectParams, step: NDArray[np.float64], first: NDArray[
                columns: list[tuple[int, int]], period: int, forces: NDArray[np.float64],
                snaps: NDArray[np.float64] | None) -> None:
     """One variant with stick-slip friction. The other effects' forces are held as elsewhere;
-    then each friction element's force is solved over the step (``stiction`` module
-    docstring): its sliding velocity at the step's end is affine in the forces, v = v_free
-    + G f, and the elements are solved one after the other (twice when there are two).
-    Per step two small products in numpy, the rest on Python floats (no quiet stretches:
-    friction is seldom zero)."""
+    then the contacts' forces are solved over the step (``stiction.Contacts``): their sliding
+    velocities at the step's end are affine in the forces, v = v_free + G f. Per step two
+    small products in numpy, the rest on Python floats (no quiet stretches: friction is
+    seldom zero)."""
     from .base import FORCE_FIELDS
+    from .stiction import Contacts
 
     n_steps, nx = base.shape[0], step.shape[0]
-    col_of = {field_i: nx + col for col, field_i in columns}
+    contacts = Contacts(effects, {FORCE_FIELDS[field_i]: nx + col for col, field_i in columns})
     explicit = [(e, p) for e, p in effects if not getattr(e, "stick_slip", False)]
-    cols, sels, bounds = [], [], []  # per element: z column, velocity weights, (kinetic, static)
-    for effect, p in effects:
-        if getattr(effect, "stick_slip", False):
-            for e in effect.elements:
-                cols.append(col_of[FORCE_FIELDS.index(e.field)])
-                sels.append(e.velocity)
-                bounds.append((p[e.kinetic], p[e.kinetic] * p["breakaway_ratio"]))
-    sel = np.array(sels, float).T                                        # (4, ne)
-    rows = [sel.T @ m[:_N_MECH] for m in (step, first)]                  # (ne, n + nf): v(k+1) from [x; f]
-    gains = [r[:, cols].tolist() for r in rows]                          # G[i][j] = dv_i / df_j
-    if any(g[i][i] >= 0.0 for g in gains for i in range(len(cols))):
-        raise ValueError("a stick-slip element's force does not slow its own sliding velocity over a step")
-    v_road = np.vstack([base[1:], base[-1:]]) @ sel                      # (N, ne): the road's part at k+1
-    sweeps = 2 if len(cols) > 1 else 1
-    elements = range(len(cols))
-    stuck = [True] * len(cols)  # from rest: every contact starts stuck
+    rows = [contacts.selector.T @ m[:_N_MECH] for m in (step, first)]  # (ne, n + nf): v(k+1) from [x; f]
+    gains = [contacts.gains(r) for r in rows]
+    v_road = np.vstack([base[1:], base[-1:]]) @ contacts.selector       # (N, ne): the road's part at k+1
+    cols = contacts.columns
     x = np.zeros(nx)
     z = np.zeros(nx + len(columns))
     for k in range(n_steps):
@@ -308,18 +296,9 @@ def _stick_one(effects: EffectParams, step: NDArray[np.float64], first: NDArray[
                     if out[field_i] is not _ZERO:
                         z[nx + col] += out[field_i]
         which = 1 if k % period == 0 else 0
-        v_free = (rows[which] @ z + v_road[k]).tolist()
-        g = gains[which]
-        held = [0.0] * len(cols)
-        for _ in range(sweeps):
-            for i in elements:
-                v = v_free[i] + sum(g[i][j] * held[j] for j in elements if j != i)
-                need = -v / g[i][i]
-                bound = bounds[i][1] if stuck[i] else bounds[i][0]
-                held[i] = min(max(need, -bound), bound)
-                stuck[i] = abs(need) <= bound
-        for i in elements:
-            z[cols[i]] += held[i]
+        held = contacts.solve((rows[which] @ z + v_road[k]).tolist(), gains[which])
+        for col, f in zip(cols, held):
+            z[col] += f
         forces[k] = z[nx:]
         x = (first if which else step) @ z
 

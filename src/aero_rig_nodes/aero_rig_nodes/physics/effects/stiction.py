@@ -22,7 +22,9 @@ most ``STICK_STEP_S`` resolve when the transitions happen. Two elements on one c
 Directions as ``base.Forces``: the force opposes its element's sliding velocity (a mass
 moving up is pushed down: ``sprung_N`` positive; the damper compressing is pushed apart:
 ``suspension_N`` positive). ``force`` is the sliding limit ``Fc sign(v)``, for the screen's
-regressors only; the simulators that run stick-slip are the offline ones (``simulate``).
+regressors only; the simulators that run stick-slip are the one-corner ones, offline
+(``simulate``) and streaming (``truth_car``, the plant node's truth mode); the whole car's
+refuses them by name (``refuse_stick_slip``).
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ from ..errors import ParameterError
 from .base import Effect, Forces, Parameter, Signals, register
 
 __all__ = ["StickElement", "StickSlipEffect", "DamperStiction", "GuideStiction", "WheelGuideStiction", "BREAKAWAY_GRID",
-           "refuse_stick_slip"]
+           "Contacts", "refuse_stick_slip"]
 
 # A transition (stick to slide, slide to stick) is resolved to the step it falls in: against an
 # event-driven truth on a class C road, 1 ms steps left 18-21 um RMS on the body's travel (the
@@ -129,6 +131,53 @@ class WheelGuideStiction(StickSlipEffect):
     parameters = (Parameter("unsprung_friction_N", "N", 0.0, 500.0, 0.0, 20.0,
                             "unsprung-mass kinetic guide friction"),
                   _RATIO)
+
+
+class Contacts:
+    """The stick-slip contacts of one car corner and their state, solved step by step (module
+    docstring): built from the effects' elements and the step map's rows, used by the offline
+    kernel (``stepping``) and the streaming car (``truth_car``) alike."""
+
+    def __init__(self, nonlinear, force_column: Mapping[str, int]) -> None:
+        """``nonlinear``: (effect, params) pairs (the stick-slip ones are taken); ``force_column``:
+        each ``Forces`` field's column in the step's input vector."""
+        self.columns, self.velocity, self.bounds = [], [], []   # per element
+        for effect, p in nonlinear:
+            for e in getattr(effect, "elements", ()) if getattr(effect, "stick_slip", False) else ():
+                self.columns.append(force_column[e.field])
+                self.velocity.append(e.velocity)
+                self.bounds.append((p[e.kinetic], p[e.kinetic] * p["breakaway_ratio"]))
+        self.selector = np.array(self.velocity, float).reshape(-1, 4).T    # (4, ne)
+        self.stuck = [True] * len(self.columns)  # from rest: every contact starts stuck
+        self._sweeps = 2 if len(self.columns) > 1 else 1
+
+    def __bool__(self) -> bool:
+        return bool(self.columns)
+
+    def reset(self) -> None:
+        self.stuck = [True] * len(self.columns)
+
+    def gains(self, velocity_rows: np.ndarray) -> list[list[float]]:
+        """G[i][j] = d v_i / d f_j from the rows (ne, n_inputs) of the step's map that give the
+        contacts' sliding velocities; a contact whose force does not slow it is refused."""
+        g = velocity_rows[:, self.columns].tolist()
+        if any(g[i][i] >= 0.0 for i in range(len(g))):
+            raise ValueError("a stick-slip contact's force does not slow its own sliding velocity over a step")
+        return g
+
+    def solve(self, v_free: list[float], gains: list[list[float]]) -> list[float]:
+        """The contacts' forces over the step, given their velocities at its end without them."""
+        n = len(self.columns)
+        held = [0.0] * n
+        stuck = self.stuck
+        bound = [self.bounds[i][1] if stuck[i] else self.bounds[i][0] for i in range(n)]
+        for _ in range(self._sweeps):
+            for i in range(n):
+                v = v_free[i] + sum(gains[i][j] * held[j] for j in range(n) if j != i)
+                need = -v / gains[i][i]
+                held[i] = min(max(need, -bound[i]), bound[i])
+                stuck[i] = abs(need) <= bound[i]
+        return held
 
 
 def refuse_stick_slip(nonlinear, where: str) -> None:

@@ -18,7 +18,7 @@ from ..errors import ParameterError
 from ..params import RigParams
 from ..quarter_car import OUTPUTS, SPRUNG_VEL, CornerState
 from ..response import static_tire_load_N
-from .stiction import refuse_stick_slip
+from .stiction import Contacts
 from ..vehicle.config import VehicleConfig
 from ..vehicle.discrete import CarState
 from .base import FORCE_FIELDS, Signals
@@ -48,7 +48,12 @@ class TruthQuarterCar:
             raise ParameterError("TruthQuarterCar: aero = 'sampled' is the offline twin of the node loop; "
                                  "the streaming car takes the loader's force with aero = 'external'")
         self._sim = EffectSimulator(rig, effects, dt_s, aero=aero, model=model, substeps=substeps)
-        refuse_stick_slip(self._sim._nonlinear, "the streaming quarter car")
+        # Stick-slip contacts: solved over each sub-step from the full state (``stiction.Contacts``).
+        self._contacts = Contacts(self._sim._nonlinear, {f: 2 + i for i, f in enumerate(FORCE_FIELDS)})
+        if self._contacts:
+            rows = self._contacts.selector.T @ np.hstack([self._sim._ad, self._sim._bd])[:4]
+            self._contact_rows = rows                                   # (ne, n + n_inputs)
+            self._contact_gains = self._contacts.gains(rows[:, self._sim._ad.shape[0]:])
         self.rig, self.effects, self.dt_s = rig, self._sim.effects, self._sim.dt_s
         self.static_tire_load_N = static_tire_load_N(rig, with_downforce=aero != "none")
         self._ad, self._bd = self._sim._ad, self._sim._bd
@@ -79,6 +84,7 @@ class TruthQuarterCar:
     def reset(self, state: ArrayLike | None = None) -> None:
         self._x[:] = 0.0 if state is None else np.asarray(state, float)
         self._last_road = 0.0
+        self._contacts.reset()
 
     def step(self, road_m: float, downforce_N: float = 0.0) -> CornerState:
         u = self._u
@@ -90,6 +96,10 @@ class TruthQuarterCar:
         x = self._x
         for _ in range(self._ns):
             u[2:7] = self._effect_forces(x, road_m, u[1])
+            if self._contacts:
+                v_free = (self._contact_rows @ np.concatenate([x, u])).tolist()
+                for col, f in zip(self._contacts.columns, self._contacts.solve(v_free, self._contact_gains)):
+                    u[col] += f
             x = self._ad @ x + self._bd @ u
         self._x = x
         self.last_forces = u[2:7].copy()
@@ -106,7 +116,8 @@ class TruthQuarterCar:
             return f
         sig = Signals(x[0], x[1], x[2], x[3], road, road_vel)
         for effect, p in self._sim._nonlinear:
-            f += np.asarray(effect.force(sig, p), float)
+            if not getattr(effect, "stick_slip", False):  # the contacts are solved in ``step``
+                f += np.asarray(effect.force(sig, p), float)
         return f
 
 
