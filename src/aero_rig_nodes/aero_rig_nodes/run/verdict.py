@@ -6,7 +6,8 @@ else fails, and the reason is the first cause in this order (one line; what, whe
 when): operator abort, trip, fault, rejected input, early exit, recorder loss, ticks
 missing, bad exit code. A node that stopped well but whose rclpy teardown hung at exit
 leaves by its exit watchdog's SIGALRM (nodes.lifecycle): that exit is noted, not failed, as
-its work (outputs out, bag closed) was done before the watchdog was armed. Warnings (a VM stall in lockstep, slow start-up) are counted,
+its work (outputs out, bag closed) was done before the watchdog was armed. Warnings (a VM
+stall in lockstep, slow start-up) are counted,
 they do not fail a run: lockstep results do not depend on wall-clock time.
 """
 from __future__ import annotations

@@ -17,8 +17,9 @@ Stated choices:
   of one degree of freedom at about 5 sigma) and 0.1 % of the held-out noise sum of squares;
 * a regressor's response starts at its own equilibrium under its first value (the car was
   at rest under it before the record, as ``predict_car`` starts the car);
-* left out on the car: aero effects (the loaders' measured forces are all the aero there is)
-  and the rig's guide friction (a 7-post car rides on its tyres, not on guides);
+* left out on the car: aero effects (the loaders' measured forces are all the aero there is),
+  the rig's guide friction (a 7-post car rides on its tyres, not on guides) and stick-slip
+  friction (not in the whole car's simulator yet);
 * the car's own terms (``physics.effects.car_terms``: an axle's anti-roll bar, the body's
   mass and inertias) are screened by their finite-difference sensitivity (one simulation of
   the changed car each, at ``TERM_STEPS`` of the term's scale);
@@ -48,14 +49,17 @@ from .car_noise import noise_floor
 from .residual import noise_sigma
 from .screen import force_matrix, screen_points
 
-__all__ = ["PlacedTerm", "CarCandidate", "CarResidual", "Explained", "SENSOR_FAULTS", "screen_car", "sensor_model", "term_response", "min_gain", "FIT_FRACTION", "FIT_WINDOW_S", "NOT_ON_THE_CAR"]
+__all__ = ["PlacedTerm", "CarCandidate", "CarResidual", "Explained", "SENSOR_FAULTS", "screen_car", "sensor_model",
+           "term_response", "min_gain", "FIT_FRACTION", "FIT_WINDOW_S", "NOT_ON_THE_CAR"]
 
 FIT_FRACTION = 0.7
 # A fit's trials simulate at most this much of the fit part (the one-corner loop fits 8 s):
 # on a 70 s record at 500 Hz with a bump stop the pass took 128 s fitting all 49 s of its fit
 # part, 54-64 s with 20; the scores (fit and held-out) are always over the whole parts.
 FIT_WINDOW_S = 20.0
-NOT_ON_THE_CAR = ("guide_friction", "guide_stiction", "damper_stiction")  # a lab rig's guides; stick-slip: one corner only
+# A lab rig's guides: a 7-post car rides on its tyres. (Stick-slip effects are left out too, by
+# their kind: the whole car's simulator holds forces explicitly and refuses them.)
+NOT_ON_THE_CAR = ("guide_friction", "guide_stiction", "wheel_guide_stiction")
 SENSOR_FAULTS = {"sensor_gain": "gain_error", "sensor_offset": "offset"}   # kind -> its parameter
 TERM_STEPS = 10.0
 
@@ -270,7 +274,7 @@ def screen_car(record: MeasuredRecord, config: VehicleConfig, *,
     res = residual or CarResidual(record, config)
     rows = []
     for name, effect in REGISTRY.items():
-        if name in NOT_ON_THE_CAR or "aero_N" in effect.acts_on:
+        if name in NOT_ON_THE_CAR or "aero_N" in effect.acts_on or effect.stick_slip:
             continue
         for corner in config.corner_names:
             row = _screen_one(res, effect, corner)

@@ -174,6 +174,9 @@ class Effect:
     # Friction effects: the contacts they model ("suspension", "sprung_guide", ...). Two models of
     # one contact are alternatives, not a pair (the search does not combine them).
     contacts: ClassVar[tuple[str, ...]] = ()
+    # Stick-slip friction (``stiction``): its contacts' forces are solved over each step by the
+    # simulators, not taken from ``force`` (which is their sliding limit, for the screen).
+    stick_slip: ClassVar[bool] = False
 
     def force(self, s: Signals, p: Mapping[str, float]) -> Forces:
         raise NotImplementedError

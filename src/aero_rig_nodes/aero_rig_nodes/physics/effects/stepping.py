@@ -78,7 +78,7 @@ def held_forces(effects: Sequence[EffectParams], step: NDArray[np.float64], firs
     forces = np.zeros((k_var, n_steps, len(fields)))
     snaps = np.zeros((k_var, n_steps // period, nx)) if snapshots else None
     columns = list(enumerate(fields))
-    if any(getattr(effect, "stick_slip", False) for effect, _ in effects[0]):
+    if any(effect.stick_slip for effect, _ in effects[0]):
         _step_stick(effects, step, first, base, road, rvel, columns, period, forces,
                     None if snaps is None else snaps)
         return forces, snaps
@@ -275,9 +275,9 @@ def _stick_one(effects: EffectParams, step: NDArray[np.float64], first: NDArray[
 
     n_steps, nx = base.shape[0], step.shape[0]
     contacts = Contacts(effects, {FORCE_FIELDS[field_i]: nx + col for col, field_i in columns})
-    explicit = [(e, p) for e, p in effects if not getattr(e, "stick_slip", False)]
-    rows = [contacts.selector.T @ m[:_N_MECH] for m in (step, first)]  # (ne, n + nf): v(k+1) from [x; f]
-    gains = [contacts.gains(r) for r in rows]
+    explicit = [(e, p) for e, p in effects if not e.stick_slip]
+    (rows_step, gains_step), (rows_first, gains_first) = (contacts.velocity_map(m) for m in (step, first))
+    rows, gains = (rows_step, rows_first), (gains_step, gains_first)   # v(k+1) from [x; f]
     v_road = np.vstack([base[1:], base[-1:]]) @ contacts.selector       # (N, ne): the road's part at k+1
     cols = contacts.columns
     x = np.zeros(nx)

@@ -13,9 +13,9 @@ the element's sliding velocity at the (sub)step's end affine in its force, v(k+1
 g f (g < 0: friction slows what it opposes), the force that would stop it is f* = -v_free / g;
 the element holds f = f* and sticks if |f*| is within its bound (``Fs`` while stuck, ``Fc``
 while sliding), else it slides, its force at the bound: f = bound sign(f*) (at break-away
-``Fs`` for that one step, ``Fc`` after). No sub-steps,
-for stiffness, whatever the break-out: the stick is exact at the step's end; sub-steps of at
-most ``STICK_STEP_S`` resolve when the transitions happen. Two elements on one car
+``Fs`` for that one step, ``Fc`` after). No sub-steps are needed for stability, whatever
+the break-out: the stick is exact at the step's end; sub-steps of at most ``STICK_STEP_S``
+place the transitions in time. Two elements on one car
 (the two guides, or a guide and the damper) are solved one after the other, twice
 (Gauss-Seidel: their coupling over one step is small).
 
@@ -62,7 +62,7 @@ class StickElement:
 class StickSlipEffect(Effect):
     """Base of the stick-slip effects: ``elements``, a shared static/kinetic ratio ``breakaway_ratio``."""
 
-    stick_slip: ClassVar[bool] = True
+    stick_slip = True
     elements: ClassVar[tuple[StickElement, ...]] = ()
 
     def force(self, s: Signals, p: Mapping[str, float]) -> Forces:
@@ -75,9 +75,6 @@ class StickSlipEffect(Effect):
 
     def max_step_s(self, p: Mapping[str, float]) -> float:
         return STICK_STEP_S
-
-    def static_forces(self, p: Mapping[str, float]) -> list:
-        return [p[e.kinetic] * p["breakaway_ratio"] for e in self.elements]
 
     def screen_grid(self, name: str, s: Signals) -> np.ndarray | None:
         return BREAKAWAY_GRID if name == "breakaway_ratio" else None
@@ -140,14 +137,14 @@ class Contacts:
 
     def __init__(self, nonlinear, force_column: Mapping[str, int]) -> None:
         """``nonlinear``: (effect, params) pairs (the stick-slip ones are taken); ``force_column``:
-        each ``Forces`` field's column in the step's input vector."""
-        self.columns, self.velocity, self.bounds = [], [], []   # per element
+        each ``Forces`` field's column in the vector the step map acts on ([x; inputs])."""
+        self.columns, velocity, self.bounds = [], [], []   # per element
         for effect, p in nonlinear:
-            for e in getattr(effect, "elements", ()) if getattr(effect, "stick_slip", False) else ():
+            for e in effect.elements if effect.stick_slip else ():
                 self.columns.append(force_column[e.field])
-                self.velocity.append(e.velocity)
+                velocity.append(e.velocity)
                 self.bounds.append((p[e.kinetic], p[e.kinetic] * p["breakaway_ratio"]))
-        self.selector = np.array(self.velocity, float).reshape(-1, 4).T    # (4, ne)
+        self.selector = np.array(velocity, float).reshape(-1, 4).T    # (4, ne)
         self.stuck = [True] * len(self.columns)  # from rest: every contact starts stuck
         self._sweeps = 2 if len(self.columns) > 1 else 1
 
@@ -157,13 +154,15 @@ class Contacts:
     def reset(self) -> None:
         self.stuck = [True] * len(self.columns)
 
-    def gains(self, velocity_rows: np.ndarray) -> list[list[float]]:
-        """G[i][j] = d v_i / d f_j from the rows (ne, n_inputs) of the step's map that give the
-        contacts' sliding velocities; a contact whose force does not slow it is refused."""
-        g = velocity_rows[:, self.columns].tolist()
+    def velocity_map(self, step_map: np.ndarray) -> tuple[np.ndarray, list[list[float]]]:
+        """From a step map (n, n + n_inputs) whose first four rows are the mechanical states: the
+        rows R (ne, n + n_inputs) giving the contacts' sliding velocities at the step's end, and
+        G[i][j] = d v_i / d f_j; a contact whose force does not slow it is refused."""
+        rows = self.selector.T @ step_map[:4]
+        g = rows[:, self.columns].tolist()
         if any(g[i][i] >= 0.0 for i in range(len(g))):
             raise ValueError("a stick-slip contact's force does not slow its own sliding velocity over a step")
-        return g
+        return rows, g
 
     def solve(self, v_free: list[float], gains: list[list[float]]) -> list[float]:
         """The contacts' forces over the step, given their velocities at its end without them."""
@@ -181,9 +180,9 @@ class Contacts:
 
 
 def refuse_stick_slip(nonlinear, where: str) -> None:
-    """A simulator that holds forces explicitly (the streaming cars) cannot run stick-slip:
+    """A simulator that holds forces explicitly (the whole car's) cannot run stick-slip:
     ParameterError naming the effect, rather than the sign-function chatter ``force`` gives."""
     for effect, _p in nonlinear:
-        if getattr(effect, "stick_slip", False):
-            raise ParameterError(f"effect {effect.name}: stick-slip friction runs in the offline one-corner "
-                                 f"simulator only, not in {where}")
+        if effect.stick_slip:
+            raise ParameterError(f"effect {effect.name}: stick-slip friction runs in the one-corner "
+                                 f"simulators only, not in {where}")

@@ -49,11 +49,11 @@ class TruthQuarterCar:
                                  "the streaming car takes the loader's force with aero = 'external'")
         self._sim = EffectSimulator(rig, effects, dt_s, aero=aero, model=model, substeps=substeps)
         # Stick-slip contacts: solved over each sub-step from the full state (``stiction.Contacts``).
-        self._contacts = Contacts(self._sim._nonlinear, {f: 2 + i for i, f in enumerate(FORCE_FIELDS)})
+        n = self._sim._ad.shape[0]
+        self._contacts = Contacts(self._sim._nonlinear, {f: n + 2 + i for i, f in enumerate(FORCE_FIELDS)})
         if self._contacts:
-            rows = self._contacts.selector.T @ np.hstack([self._sim._ad, self._sim._bd])[:4]
-            self._contact_rows = rows                                   # (ne, n + n_inputs)
-            self._contact_gains = self._contacts.gains(rows[:, self._sim._ad.shape[0]:])
+            self._contact_rows, self._contact_gains = self._contacts.velocity_map(
+                np.hstack([self._sim._ad, self._sim._bd]))
         self.rig, self.effects, self.dt_s = rig, self._sim.effects, self._sim.dt_s
         self.static_tire_load_N = static_tire_load_N(rig, with_downforce=aero != "none")
         self._ad, self._bd = self._sim._ad, self._sim._bd
@@ -99,7 +99,7 @@ class TruthQuarterCar:
             if self._contacts:
                 v_free = (self._contact_rows @ np.concatenate([x, u])).tolist()
                 for col, f in zip(self._contacts.columns, self._contacts.solve(v_free, self._contact_gains)):
-                    u[col] += f
+                    u[col - x.size] += f  # the contacts' columns index [x; u]
             x = self._ad @ x + self._bd @ u
         self._x = x
         self.last_forces = u[2:7].copy()
@@ -116,7 +116,7 @@ class TruthQuarterCar:
             return f
         sig = Signals(x[0], x[1], x[2], x[3], road, road_vel)
         for effect, p in self._sim._nonlinear:
-            if not getattr(effect, "stick_slip", False):  # the contacts are solved in ``step``
+            if not effect.stick_slip:  # the contacts are solved in ``step``
                 f += np.asarray(effect.force(sig, p), float)
         return f
 
