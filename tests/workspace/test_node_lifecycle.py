@@ -52,6 +52,7 @@ def test_a_teardown_hung_with_the_gil_held_ends_by_the_exit_watchdog(procs, ros_
     script = Path(__file__).with_name("hung_teardown_node.py")
     proc = procs.start([sys.executable, str(script)])
     assert wait_for_node(ros_context, "aero_load"), proc.stderr.read() if proc.poll() is not None else ""
+    assert proc.stdout.readline().strip() == "built", proc.stderr.read() if proc.poll() is not None else ""
     start = time.monotonic()
     proc.send_signal(signal.SIGINT)
     code = proc.wait(timeout=4 * EXIT_WATCHDOG_S)
