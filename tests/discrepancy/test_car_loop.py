@@ -9,7 +9,7 @@ at the noise; a bump stop at the rear left (3 mm gap, 100 kN/m) is a bump stop a
 left, its gap within 5 % and its rate within 10 %, not the progressive spring that also
 screens well there; a damper potentiometer reading 5 % high and a ride-height laser 0.3 mm
 off are sensor faults on those channels, no physics named; a chassis that twists between
-its axles (outside the library) is an unexplained residual, nothing named.
+its axles is the chassis's torsion, its compliance found.
 """
 from __future__ import annotations
 
@@ -175,10 +175,26 @@ def test_an_effect_outside_the_library_is_an_unexplained_residual_with_its_signa
 
 
 @pytest.mark.parametrize("stiffness_Nm_per_deg", [3000.0, 30000.0])
-def test_a_chassis_that_twists_between_its_axles_is_unexplained_never_a_wrong_name(stiffness_Nm_per_deg):
+def test_a_chassis_that_twists_between_its_axles_is_the_chassis_torsion_it_has(stiffness_Nm_per_deg):
     """The written-out F4 with a torsionally compliant chassis (front and rear halves rolling
-    apart against a torsion spring; not a term of the library or the project's car): nothing
-    is named, even where a softer anti-roll bar might explain part of it."""
-    f = finding(torsion_Nmprad=stiffness_Nm_per_deg * 180.0 / np.pi)
-    assert f.status == "unexplained residual" and not f.effects, (f.status, [e.label for e in f.effects])
-    assert f.signature["channels"][0]["channel"].endswith(("_fl_mps2", "_fr_mps2", "_rl_mps2", "_rr_mps2"))
+    apart against a torsion spring, in the test's own equations): the chassis's torsion is
+    named, on the chassis, its compliance within 1 % and inside its interval, and nothing else
+    (not a softer anti-roll bar, which explains part of it).
+
+    What it leaves above the nominal record's held-out sum (7 % at 30, 11 % at 3 kN m/deg) is the
+    loaders' load-cell noise, driving the model, passing through the twist mode (27 / 53 Hz here,
+    seen by the body accelerometers) that the rigid car does not have: with the load cells quiet
+    the same records leave the noise alone (within 1 %) and the compliance within 0.1 %."""
+    stiffness = stiffness_Nm_per_deg * 180.0 / np.pi
+    truth = 1.0 / stiffness                                    # rad per N m
+    f = finding(torsion_Nmprad=stiffness)
+    assert f.status == "effect found" and [e.label for e in f.effects] == ["chassis_torsion[chassis]"], (
+        f.status, [e.label for e in f.effects])
+    assert f.best.params["compliance_radpNm"] == pytest.approx(truth, rel=0.01)
+    assert within(f.best, "compliance_radpNm", truth)
+    assert not f.indistinguishable
+    assert f.best.j_hold < 1.15 * finding().j0_hold
+    quiet = finding(torsion_Nmprad=stiffness, load_cell_noise_N=1e-3)
+    assert quiet.best.label == "chassis_torsion[chassis]"
+    assert quiet.best.params["compliance_radpNm"] == pytest.approx(truth, rel=1e-3)
+    assert quiet.best.j_hold < 1.01 * finding(load_cell_noise_N=1e-3).j0_hold

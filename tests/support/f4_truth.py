@@ -179,12 +179,14 @@ def channel_noise(channel: str) -> float:
     return NOISE[channel.rsplit("_", 1)[1]]
 
 
-def f4_record(params: CarParams, *, rate_hz: float = 500.0, seconds: float = 6.0, seed: int = 7, **truth):
+def f4_record(params: CarParams, *, rate_hz: float = 500.0, seconds: float = 6.0, seed: int = 7,
+              load_cell_noise_N: float = LOAD_CELL_NOISE_N, **truth):
     """Channels of a 7-post run (contract names) of the F4 written out here, from rest under
     its loaders: a random road on the four posts (0.5-20 Hz, 3 mm RMS each: heave, pitch,
     roll and warp all in it), loaders at 900 / 900 / 1300 N with a 2 Hz +-150 N swing, faded
     in over 0.5 s; the outputs with DAQ noise, the loader forces with load-cell noise.
-    ``truth``: ``F4Equations`` keywords (a bump stop, a wheel-rate change). Returns (time_s, channels)."""
+    ``truth``: ``F4Equations`` keywords (a bump stop, a wheel-rate change); ``load_cell_noise_N``:
+    the loader channels' noise (default ``LOAD_CELL_NOISE_N``). Returns (time_s, channels)."""
     rng = np.random.default_rng(seed)
     dt = 1.0 / rate_hz
     n = int(seconds * rate_hz)
@@ -201,6 +203,6 @@ def f4_record(params: CarParams, *, rate_hz: float = 500.0, seconds: float = 6.0
     channels = {name: v + channel_noise(name) * rng.standard_normal(n)
                 for name, v in car.channels(states, road, loads).items()}
     channels.update({f"post_{c}_m": road[:, i] for i, c in enumerate(CORNERS)})
-    channels.update({name: loads[:, j] + LOAD_CELL_NOISE_N * rng.standard_normal(n)
+    channels.update({name: loads[:, j] + load_cell_noise_N * rng.standard_normal(n)
                      for j, name in enumerate(("loader_fl_N", "loader_fr_N", "loader_rear_N"))})
     return t, channels

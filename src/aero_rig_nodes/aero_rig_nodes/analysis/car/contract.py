@@ -40,7 +40,6 @@ def contract_from_car_record(rec: CarRecord, config: VehicleConfig) -> MeasuredR
     nodes ran (``VehicleConfig.with_aero`` of the run's aero model)."""
     offsets = trim_outputs(config, loader_trim_N(config, rec.dt_s))
     names = config.corner_names
-    acc = np.column_stack([rec.chassis[f] for f in ("heave_acc_mps2", "pitch_acc_radps2", "roll_acc_radps2")])
     channels: dict[str, np.ndarray] = {}
     for i, c in enumerate(CORNERS):
         name = names[i]
@@ -50,7 +49,9 @@ def contract_from_car_record(rec: CarRecord, config: VehicleConfig) -> MeasuredR
         channels[f"damper_{c}_m"] = (rec.corners["suspension_compression_m"][:, i]
                                      + offsets[f"suspension_compression_m[{name}]"])
         channels[f"tire_load_{c}_N"] = rec.corners["tire_load_change_N"][:, i] + offsets[f"tire_load_change_N[{name}]"]
-        channels[f"body_acc_{c}_mps2"] = acc[:, :config.n_body] @ config.corner_rows[i]
+        # The plant's body point above the wheel (a chassis that twists moves it apart from the
+        # rigid body's heave, pitch and roll).
+        channels[f"body_acc_{c}_mps2"] = rec.corners["sprung_acc_mps2"][:, i]
     for a, axle in enumerate(config.axle_names):
         channels[f"{axle}_ride_height_m"] = (rec.chassis[f"{axle}_ride_height_m"] - config.trim_ride_height_m[a]
                                              + offsets[f"ride_height_change_m[{axle}]"])

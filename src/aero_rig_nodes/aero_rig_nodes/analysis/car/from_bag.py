@@ -54,6 +54,7 @@ CHASSIS_COLUMNS = {name: name for name in (
     "heave_m", "pitch_rad", "roll_rad", "heave_vel_mps", "pitch_rate_radps", "roll_rate_radps", "heave_acc_mps2",
     "pitch_acc_radps2", "roll_acc_radps2", "front_ride_height_m", "rear_ride_height_m")}
 CORNER_COLUMNS = {"unsprung_disp_m": "unsprung_disp_m", "sprung_vel_mps": "sprung_vel_mps",
+                  "sprung_acc_mps2": "sprung_acc_mps2",
                   "unsprung_vel_mps": "unsprung_vel_mps", "suspension_compression_m": "suspension_compression_m",
                   "tire_load_change_n": "tire_load_change_N", "tire_load_n": "tire_load_N"}
 POST_COLUMNS = {"mode": "mode", "displacement_m": "displacement_m", "velocity_mps": "velocity_mps"}

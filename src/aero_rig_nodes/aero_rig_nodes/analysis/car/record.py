@@ -41,8 +41,8 @@ __all__ = ["CarRecord", "CHASSIS_FIELDS", "CORNER_FIELDS", "AERO_FIELDS", "CORNE
 CHASSIS_FIELDS = ("heave_m", "pitch_rad", "roll_rad", "heave_vel_mps", "pitch_rate_radps", "roll_rate_radps",
                   "heave_acc_mps2", "pitch_acc_radps2", "roll_acc_radps2", "front_ride_height_m",
                   "rear_ride_height_m")
-CORNER_FIELDS = ("unsprung_disp_m", "sprung_vel_mps", "unsprung_vel_mps", "suspension_compression_m",
-                 "tire_load_change_N", "tire_load_N")
+CORNER_FIELDS = ("unsprung_disp_m", "sprung_vel_mps", "sprung_acc_mps2", "unsprung_vel_mps",
+                 "suspension_compression_m", "tire_load_change_N", "tire_load_N")
 AERO_FIELDS = ("steady_N", "circulatory_N", "demand_N", "delivered_N", "total_N", "air_speed_mps")
 AXLE_CORNERS = {"front": (0, 1), "rear": (2, 3)}
 

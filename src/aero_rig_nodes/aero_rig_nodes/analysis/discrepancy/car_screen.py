@@ -261,9 +261,12 @@ def _screen_car_terms(res: CarResidual) -> list[CarCandidate]:
             sens = term_response(res, term.name, where, h) / h
             a, b = sens[res.fit].ravel(), res.w0[res.fit].ravel()
             theta = float(np.clip(a @ b / (a @ a), term.lower, term.upper))
-            gain = lambda m: float(np.sum(res.w0[m] ** 2) - np.sum((res.w0[m] - theta * sens[m]) ** 2))  # noqa: E731
-            rows.append(CarCandidate(term.name, where, {term.parameter: theta}, gain(res.fit), gain(res.hold),
-                                     gain(res.hold) >= min_gain(n_hold)))
+            # The linearised fit, and the term's own grid simulated exactly: the best on the fit part.
+            tries = [(theta, theta * sens)] + [(v, term_response(res, term.name, where, v)) for v in term.grid]
+            gain = lambda m, r: float(np.sum(res.w0[m] ** 2) - np.sum((res.w0[m] - r[m]) ** 2))  # noqa: E731
+            theta, resp = max(tries, key=lambda t: gain(res.fit, t[1]))
+            rows.append(CarCandidate(term.name, where, {term.parameter: theta}, gain(res.fit, resp),
+                                     gain(res.hold, resp), gain(res.hold, resp) >= min_gain(n_hold)))
     return rows
 
 

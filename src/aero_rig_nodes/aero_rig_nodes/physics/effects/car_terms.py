@@ -10,10 +10,16 @@ finite differences), and a neutral value 0.
   difference) differs by ``delta_Npm``; an axle without a bar gets one of that rate;
 * ``body_mass_error[body]``: the sprung mass differs by ``delta_kg`` at the CG;
 * ``pitch_inertia_error[body]``, ``roll_inertia_error[body]``: ``delta_kgm2``;
-* ``cg_position_error[body]``: the CG sits ``delta_m`` ahead of the car file's (``_cg``).
+* ``cg_position_error[body]``: the CG sits ``delta_m`` ahead of the car file's (``_cg``);
+* ``chassis_torsion[chassis]``: the chassis twists between its axles with compliance
+  ``compliance_radpNm`` (rad per N m; the nominal's 0 is a rigid chassis), one more coordinate
+  of the car (``VehicleConfig``: the halves' roll joined by a torsion spring of 1 / compliance).
+  A compliance, not a stiffness, so that the neutral value is 0 like every other term's; a
+  warp test (diagonal posts in anti-phase) sees it most.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from typing import Callable
 
@@ -33,6 +39,10 @@ class CarTerm:
     doc: str
     change: Callable[[VehicleConfig, str, float], VehicleConfig]
     on_axle: bool
+    place: str = "body"          # where a term not on an axle acts: the body, or the chassis
+    # Values the screen also tries exactly, for a term whose effect is far from linear in its
+    # parameter over its range (a twist mode that moves through the band as the compliance grows).
+    grid: tuple[float, ...] = ()
 
 
 def _bar(config: VehicleConfig, axle: str, delta: float) -> VehicleConfig:
@@ -74,6 +84,12 @@ def _cg(config: VehicleConfig, where: str, delta: float) -> VehicleConfig:
                         loader_x_m=config.loader_x_m - delta, strips=strips)
 
 
+def _twist(config: VehicleConfig, where: str, delta: float) -> VehicleConfig:
+    if config.n_body < 3:
+        raise ParameterError(f"{config.name}: a heave-only body has no chassis to twist")
+    return config.with_(chassis_twist_compliance_radpNm=config.chassis_twist_compliance_radpNm + delta)
+
+
 CAR_TERMS = {t.name: t for t in (
     CarTerm("anti_roll_bar_error", "delta_Npm", -2e6, 2e6, 1000.0, "bar rate at the wheel pair - nominal", _bar, True),
     CarTerm("body_mass_error", "delta_kg", -500.0, 500.0, 1.0, "sprung mass - nominal", _body(0), False),
@@ -81,6 +97,11 @@ CAR_TERMS = {t.name: t for t in (
     CarTerm("roll_inertia_error", "delta_kgm2", -500.0, 500.0, 0.5, "roll inertia - nominal", _body(2), False),
     CarTerm("cg_position_error", "delta_m", -0.5, 0.5, 0.005, "CG position along the car - nominal (forward +)",
             _cg, False),
+    # 3 kN m/deg (a soft open-wheeler tub) is 5.7e-6 rad/N m, 30 kN m/deg 5.7e-7; the upper bound
+    # (0.17 kN m/deg) is a chassis no car has, far beyond any fit.
+    CarTerm("chassis_torsion", "compliance_radpNm", 0.0, 1e-4, 1e-7,
+            "torsional compliance between the axles (rad/N m; nominal 0: rigid)", _twist, False, "chassis",
+            tuple(1.0 / (1e3 * 10.0 ** (i / 12.0) * 180.0 / math.pi) for i in range(25))),   # 1-100 kN m/deg
 )}
 
 
@@ -88,6 +109,8 @@ def car_term_places(config: VehicleConfig, term: CarTerm) -> tuple[str, ...]:
     """Where the term can act on this car: its axles with two corners, or the body."""
     if term.on_axle:
         return tuple(a for a, c in zip(config.axle_names, config.axle_corners) if len(c) == 2)
+    if term.place == "chassis":
+        return ("chassis",) if config.n_body == 3 else ()
     return ("body",) if term.name == "body_mass_error" or config.n_body == 3 else ()
 
 

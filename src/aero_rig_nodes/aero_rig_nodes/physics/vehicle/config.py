@@ -10,11 +10,21 @@ this one object, so the quarter car and the full car run the same code:
   load is the wing's D0 at the trim speed).
 * ``VehicleConfig.from_car_params(car)``: the full car (``vehicle.params.CarParams``).
 
-Assumptions stated here: rigid chassis; small angles; the suspension acts vertically
+Assumptions stated here: a rigid chassis unless ``chassis_twist_compliance_radpNm`` > 0
+(below); small angles; the suspension acts vertically
 at each tyre's (x, y) with a constant motion ratio; wheel rate = spring rate * MR^2,
 damper likewise (``corner_forces``); the anti-roll bar adds k_bar (s_L - s_R) at the
 wheels, k_bar = bar roll stiffness / track^2; unsprung masses move vertically only;
 no anti-dive/anti-squat or roll-centre load paths (all load goes through the springs).
+A chassis that twists (``chassis_twist_compliance_radpNm`` > 0, rad per N m; 0: rigid): the
+body's roll is two rotations, the front half's (every point ahead of the CG: the front corners
+and loaders) and the rear half's, joined by a torsion spring of stiffness 1 / compliance; the
+roll inertia is split between the halves as the sprung mass is (front share s = b / wheelbase).
+In the coordinates roll (the inertia-weighted mean of the halves') and twist tau (front roll
+minus rear) the kinetic energy stays diagonal: roll keeps Ixx, twist has s (1 - s) Ixx. Twist is
+one more coordinate at the end of q (``n_twist``); a point ahead of the CG moves
+(1 - s) y tau with it, one behind -s y tau. The wings' apparent mass and aero forces act on the
+rigid coordinates only (their roll coupling is small beside the body's; an assumption).
 States are deviations from the static equilibrium at trim (gravity + trim downforce on
 the rig), solved in ``statics`` (``static_tire_load_N``).
 """
@@ -75,6 +85,7 @@ class VehicleConfig:
     cg_height_m: float = 0.0
     gravity_mps2: float = 9.80665
     nonlinear: tuple[str, ...] = ()                # subset of ("damper_curves", "bump_stops", "tire_lift_off")
+    chassis_twist_compliance_radpNm: float = 0.0   # 0: a rigid chassis (module docstring)
 
     def __post_init__(self) -> None:
         if self.n_body not in (1, 3):
@@ -83,6 +94,12 @@ class VehicleConfig:
             raise ParameterError(f"{self.name}: a wing with incidence from pitch needs the pitch DOF")
         if len(self.loader_names) != self.n_body:
             raise ParameterError(f"{self.name}: {len(self.loader_names)} loaders for {self.n_body} body DOF")
+        twist = self.chassis_twist_compliance_radpNm
+        if not (np.isfinite(twist) and twist >= 0.0):
+            raise ParameterError(f"{self.name}: chassis_twist_compliance_radpNm = {twist!r}: must be >= 0 (0: rigid)")
+        if twist > 0 and (self.n_body != 3 or not (self.axle_x_m.min() < 0.0 < self.axle_x_m.max())):
+            raise ParameterError(f"{self.name}: a chassis that twists needs the roll DOF and an axle each side "
+                                 "of the CG")
 
     # ---- sizes and geometry -----------------------------------------------------------------
     @property
@@ -94,8 +111,13 @@ class VehicleConfig:
         return self.corner_x_m.size
 
     @property
+    def n_twist(self) -> int:
+        """1 when the chassis twists between its axles (the last coordinate of q), else 0."""
+        return 1 if self.chassis_twist_compliance_radpNm > 0 else 0
+
+    @property
     def n_dof(self) -> int:
-        return self.n_body + self.n_corners
+        return self.n_body + self.n_corners + self.n_twist
 
     @property
     def sprung_mass_kg(self) -> float:
@@ -105,6 +127,35 @@ class VehicleConfig:
     def corner_rows(self) -> NDArray[np.float64]:
         """(n_corners, n_body): body-point heave above each tyre per body coordinate."""
         return body_rows(self.corner_x_m, self.corner_y_m, self.n_body)
+
+    @property
+    def front_roll_share(self) -> float:
+        """s = b / wheelbase: the front half's share of the roll inertia (and of the sprung mass)."""
+        front, rear = self.axle_x_m.max(), self.axle_x_m.min()
+        return float(-rear / (front - rear))
+
+    @property
+    def twist_inertia_kgm2(self) -> float:
+        """s (1 - s) Ixx: the inertia of the twist coordinate (module docstring)."""
+        s = self.front_roll_share
+        return s * (1.0 - s) * float(self.body_mass_matrix[2, 2])
+
+    def point_rows(self, x_m, y_m) -> NDArray[np.float64]:
+        """(n_points, n_dof): heave of body points per coordinate of q (the body's, the wheels'
+        zeros, and the twist's when the chassis twists)."""
+        g = body_rows(x_m, y_m, self.n_body)
+        out = np.zeros((g.shape[0], self.n_dof))
+        out[:, :self.n_body] = g
+        if self.n_twist:
+            x, y = np.atleast_1d(np.asarray(x_m, float)), np.atleast_1d(np.asarray(y_m, float))
+            s = self.front_roll_share
+            out[:, -1] = y * np.where(x > 0.0, 1.0 - s, -s)
+        return out
+
+    @property
+    def corner_point_rows(self) -> NDArray[np.float64]:
+        """(n_corners, n_dof): the body point above each tyre per coordinate of q."""
+        return self.point_rows(self.corner_x_m, self.corner_y_m)
 
     @property
     def axle_rows(self) -> NDArray[np.float64]:

@@ -77,7 +77,7 @@ def _shares(config: VehicleConfig, phi: NDArray[np.complex128], m: NDArray[np.fl
 
 
 def _wheel_label(config: VehicleConfig, phi: NDArray[np.complex128], share: NDArray[np.float64]) -> str:
-    wheels = share[config.n_body:]
+    wheels = share[config.n_body:config.n_body + config.n_corners]
     corners = [int(i) for i in np.flatnonzero(wheels >= 0.2 * wheels.sum())]
     return _corner_pattern(config, phi, corners)
 
@@ -86,6 +86,8 @@ def _label(config: VehicleConfig, phi: NDArray[np.complex128], share: NDArray[np
     body = share[:config.n_body]
     if body.sum() >= 0.5:
         return _BODY_NAMES[int(np.argmax(body))]
+    if config.n_twist and share[-1] >= 0.5:
+        return "chassis twist"
     return _wheel_label(config, phi, share)
 
 

@@ -57,8 +57,10 @@ def input_labels(config: VehicleConfig) -> list[str]:
 
 
 def state_labels(config: VehicleConfig) -> list[str]:
-    q = list(BODY_DOF[:config.n_body]) + _named("unsprung_disp_m", config.corner_names)
-    v = list(BODY_VEL[:config.n_body]) + _named("unsprung_vel_mps", config.corner_names)
+    twist = config.n_twist
+    q = list(BODY_DOF[:config.n_body]) + _named("unsprung_disp_m", config.corner_names) + ["chassis_twist_rad"] * twist
+    v = (list(BODY_VEL[:config.n_body]) + _named("unsprung_vel_mps", config.corner_names)
+         + ["chassis_twist_rate_radps"] * twist)
     return q + v
 
 
@@ -86,8 +88,8 @@ class _Rows:
 
 def _standard_rows(config: VehicleConfig, n_u: int, n_w: int, tire_force_col: int | None = None) -> _Rows:
     nb, nc, n = config.n_body, config.n_corners, config.n_dof
-    body = np.hstack([np.eye(nb), np.zeros((nb, nc))])
-    g = config.corner_rows @ body
+    body = np.eye(nb, n)
+    g = config.corner_point_rows
     un, s = unsprung_matrix(config), suspension_matrix(config)
     kt, ct = np.diag(config.tire_stiffness_Npm), np.diag(config.tire_damping_Nspm)
     road, road_vel = np.zeros((nc, n_u)), np.zeros((nc, n_u))
@@ -180,8 +182,8 @@ def car_ss(config: VehicleConfig, aero: AeroMode = "transient", *, map_stiffness
     f = np.hstack([f, body_force_matrix_rows(cfg, t.inertial)]) if inertial else f
     n_u = f.shape[1]
     # Downwash Q = Wq q + Wv q' (body part only), circulatory force D_c = G (d0 Q + sum w_i lag_i).
-    wq = np.hstack([t.downwash_disp, np.zeros((n_s, cfg.n_corners))])
-    wv = np.hstack([t.downwash_vel, np.zeros((n_s, cfg.n_corners))])
+    wq = np.hstack([t.downwash_disp, np.zeros((n_s, n - nb))])
+    wv = np.hstack([t.downwash_vel, np.zeros((n_s, n - nb))])
     circ_force = body_force_matrix(cfg, t.circ_rows) * t.circ_gain_Nspm     # (n, n_s) per unit C Q
     k = k - circ_force @ (t.lags.feedthrough * wq)
     c = c - circ_force @ (t.lags.feedthrough * wv)
@@ -190,7 +192,7 @@ def car_ss(config: VehicleConfig, aero: AeroMode = "transient", *, map_stiffness
         c = c - body_force_matrix(cfg, t.vel_rows) @ np.outer(t.vel_gain_Nsprad, np.eye(n)[1])
     # Steady map about trim: dF = k_map (axle_rows q_b - road under the axle).
     map_force = body_force_matrix(cfg, cfg.axle_rows)                       # (n, n_axles)
-    axle_q = np.hstack([cfg.axle_rows, np.zeros((cfg.axle_x_m.size, cfg.n_corners))])
+    axle_q = np.hstack([cfg.axle_rows, np.zeros((cfg.axle_x_m.size, n - nb))])
     k = k - map_force @ t.map_stiffness_Npm @ axle_q
     road_cols = np.zeros((cfg.axle_x_m.size, n_u))
     road_cols[:, :cfg.n_corners] = cfg.axle_road_matrix

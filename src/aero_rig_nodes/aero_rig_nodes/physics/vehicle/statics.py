@@ -38,10 +38,10 @@ class StaticState(NamedTuple):
 
 def static_load_vector(config: VehicleConfig) -> NDArray[np.float64]:
     """Generalised static load: gravity on body and wheels, trim downforce at the axle lines [N, N m]."""
-    nb = config.n_body
+    nb, nc = config.n_body, config.n_corners
     q = np.zeros(config.n_dof)
     q[:nb] = -config.gravity_mps2 * config.sprung_mass_kg * body_row(0.0, 0.0, nb)
-    q[nb:] = -config.gravity_mps2 * config.unsprung_mass_kg
+    q[nb:nb + nc] = -config.gravity_mps2 * config.unsprung_mass_kg
     q[:nb] -= config.axle_rows.T @ config.trim_downforce_N
     return q
 
@@ -50,7 +50,7 @@ def static_tire_load_N(config: VehicleConfig) -> NDArray[np.float64]:
     """Tyre loads at trim [N] per corner: K x = static load (springs, bars and tyres, no
     aero stiffness), load = k_tyre (0 - z_unsprung)."""
     x = np.linalg.solve(stiffness_matrix(config), static_load_vector(config))
-    return -config.tire_stiffness_Npm * x[config.n_body:]
+    return -config.tire_stiffness_Npm * x[config.n_body:config.n_body + config.n_corners]
 
 
 def trim_outputs(config: VehicleConfig, trim_load_N: NDArray[np.float64]) -> dict[str, float]:
@@ -97,7 +97,7 @@ def platform_at_speed(config: VehicleConfig, speed_mps: float) -> StaticState:
     if ok != 1:
         raise PhysicsError(f"{config.name}: no static equilibrium at {speed_mps:g} m/s ({msg})")
     down = axle_forces(x)
-    tire = static_tire_load_N(config) + config.tire_stiffness_Npm * (0.0 - x[nb:])
+    tire = static_tire_load_N(config) + config.tire_stiffness_Npm * (0.0 - x[nb:nb + config.n_corners])
     rh = config.trim_ride_height_m + config.axle_rows @ x[:nb]
     return StaticState(tire, down, _front_share(down), rh, x[:nb])
 
