@@ -35,8 +35,8 @@ class F4Equations:
         the wheel). ``torsion_Nmprad``: the chassis twists between the axles with this torsional
         stiffness (none: rigid). The body's roll is then two rotations, the front half's (the
         front corners and loaders) and the rear half's, joined by the torsion spring; the roll
-        inertia is split between them as the sprung mass is (front share b / wheelbase): an
-        assumption of the test, which the project's car does not model. ``cg_shift_m``: the CG
+        inertia is split between them as the sprung mass is (front share b / wheelbase); the
+        project's car models the same chassis in other coordinates (mean roll and twist). ``cg_shift_m``: the CG
         sits that far ahead of the file's (every x from it that much less, inertias about it the same).
         ``damper_knee``: (corner, knee m/s, slope drop N s/m): that damper's slope lower above the knee."""
         ch, fa, ra = p.chassis, p.front_axle, p.rear_axle

@@ -262,7 +262,11 @@ def _screen_car_terms(res: CarResidual) -> list[CarCandidate]:
             a, b = sens[res.fit].ravel(), res.w0[res.fit].ravel()
             theta = float(np.clip(a @ b / (a @ a), term.lower, term.upper))
             # The linearised fit, and the term's own grid simulated exactly: the best on the fit part.
-            tries = [(theta, theta * sens)] + [(v, term_response(res, term.name, where, v)) for v in term.grid]
+            # The grid only where the car runs modally (no held nonlinear force explained yet: a run
+            # is a tenth of a second on a rig day's record); beside a held force a run costs seconds
+            # (25 of them doubled the rig day's 70 s record to two minutes), and the linearised fit ranks it.
+            grid = term.grid if not res.sim.nonlinear else ()
+            tries = [(theta, theta * sens)] + [(v, term_response(res, term.name, where, v)) for v in grid]
             gain = lambda m, r: float(np.sum(res.w0[m] ** 2) - np.sum((res.w0[m] - r[m]) ** 2))  # noqa: E731
             theta, resp = max(tries, key=lambda t: gain(res.fit, t[1]))
             rows.append(CarCandidate(term.name, where, {term.parameter: theta}, gain(res.fit, resp),

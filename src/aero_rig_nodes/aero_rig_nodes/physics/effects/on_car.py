@@ -105,6 +105,8 @@ def _apply_masses(config: VehicleConfig, placed: Sequence[tuple[CarEffect, Linea
             if key == "unsprung_mass_kg":
                 unsprung[c] += delta
             elif key == "sprung_mass_kg":
+                # On the rigid body's coordinates: on a chassis that twists, the point mass's share
+                # of the twist inertia is left out (y^2 of one half's mass, beside s (1 - s) Ixx).
                 r = config.corner_rows[c]
                 body += delta * np.outer(r, r)
     if np.any(unsprung <= 0) or np.any(np.linalg.eigvalsh(body) <= 0):
