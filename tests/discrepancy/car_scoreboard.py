@@ -88,6 +88,8 @@ CATALOGUE = (
          {"unsprung_mass_error[FR]": {"delta_kg": 3.0}}),
     Case("bump_rl", "bump stop at RL, 3 mm, 100 kN/m", {"bump": (2, 0.003, 100000.0)},
          {"bump_stop[RL]": {"gap_m": 0.003, "stiffness_Npm": 100000.0}}),
+    Case("bump_rear", "the same packer at RL and RR, 3 mm, 100 kN/m", {"bump": ((2, 3), 0.003, 100000.0)},
+         {"bump_stop[rear]": {"gap_m": 0.003, "stiffness_Npm": 100000.0}}),
     Case("bar_rear", "rear bar +6 kN/m", {"bar_rate_change": (1, 6000.0)},
          {"anti_roll_bar_error[rear]": {"delta_Npm": 6000.0}}),
     Case("ballast", "25 kg at the CG", {"mass_change_kg": 25.0}, {"body_mass_error[body]": {"delta_kg": 25.0}}),

@@ -123,6 +123,19 @@ def test_a_damper_tyre_or_wheel_mass_change_is_found_at_its_corner(truth, label,
     assert not f.indistinguishable
 
 
+def test_the_same_packers_at_both_rear_corners_are_one_bump_stop_at_the_rear_axle():
+    """Both rear packers at 3 mm and 100 kN/m (a setup set per axle): one ``bump_stop[rear]``,
+    not two stops nor one corner's; and one corner's packer stays at its corner (the test above)."""
+    f = finding(bump=((2, 3), 0.003, 100000.0))               # RL and RR
+    assert f.status == "effect found" and [e.label for e in f.effects] == ["bump_stop[rear]"], (
+        f.status, [e.label for e in f.effects])
+    assert f.best.params["gap_m"] == pytest.approx(0.003, rel=0.05)
+    assert f.best.params["stiffness_Npm"] == pytest.approx(100000.0, rel=0.10)
+    assert within(f.best, "gap_m", 0.003) and within(f.best, "stiffness_Npm", 100000.0)
+    assert not f.indistinguishable
+    assert "bump_stop[rear]" not in [e.label for e in finding(bump=(2, 0.003, 100000.0)).effects]
+
+
 def test_a_digressive_damper_is_a_damper_knee_at_its_corner():
     """The RL damper 1.5 kN s/m softer above 0.05 m/s at the wheel (the car file's is linear):
     its knee and slope, within 1 %, not a damper error (a straight slope change)."""

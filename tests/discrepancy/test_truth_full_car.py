@@ -106,6 +106,42 @@ def test_a_placed_effects_file_round_trips_and_bad_entries_are_named(tmp_path):
         PlacedEffects.from_yaml(tmp_path / "bad.yaml")
 
 
+def test_an_axles_packers_place_at_both_its_corners_and_write_back_once(tmp_path):
+    cfg = VehicleConfig.from_car_params(PARAMS)
+    placed = PlacedEffects.from_list([{"name": "bump_stop", "at": "rear", "gap_m": 0.003, "stiffness_Npm": 1e5}])
+    _, effects = placed.on(cfg)
+    assert [(ce.corner, ce.label, dict(ce.params)) for ce in effects] == [
+        ("RL", "bump_stop[rear]", {"gap_m": 0.003, "stiffness_Npm": 1e5}),
+        ("RR", "bump_stop[rear]", {"gap_m": 0.003, "stiffness_Npm": 1e5})]
+    assert PlacedEffects(tuple(effects)).to_list() == [{"name": "bump_stop", "at": "rear", "gap_m": 0.003,
+                                                        "stiffness_Npm": 1e5}]
+    with pytest.raises(ParameterError, match=r"spring_error\[rear\].*corners"):   # not a per-axle effect
+        PlacedEffects.from_list([{"name": "spring_error", "at": "rear", "delta_Npm": 1.0}]).on(cfg)
+
+
+@pytest.mark.parametrize("stiffness_Nm_per_deg", [3000.0, 30000.0])
+def test_a_chassis_that_twists_against_the_equations_of_motion(stiffness_Nm_per_deg):
+    """The plant's truth car with ``chassis_torsion`` against the test's own two-half car."""
+    stiffness = stiffness_Nm_per_deg * 180.0 / np.pi
+    cfg = VehicleConfig.from_car_params(PARAMS).with_aero("none")
+    trim = np.array([900.0, 900.0, 1300.0])
+    placed = PlacedEffects.from_list([{"name": "chassis_torsion", "at": "chassis", "compliance_radpNm": 1 / stiffness}])
+    truth = TruthFullCar(cfg, placed, DT, trim)
+    eq, rigid = F4Equations(PARAMS, DT, torsion_Nmprad=stiffness), F4Equations(PARAMS, DT)
+    road, change, road_vel = _drive(1500)
+    ref = eq.run(road, trim + change, x0=eq.static_state(road[0], trim))
+    free = rigid.run(road, trim + change, x0=rigid.static_state(road[0], trim))
+    from_zero = trim_outputs(cfg, trim)
+    got = np.array([truth.step(road[k], change[k], road_vel[k]).suspension_compression_m.copy()
+                    for k in range(len(road) - 1)])
+    got += [from_zero[f"suspension_compression_m[{c}]"] for c in cfg.corner_names]
+    travel = lambda car, s: s[1:, 3:7] - np.array([car.corner_heights(q) for q in s[1:, :car.nq]])  # noqa: E731
+    want, without = travel(eq, ref), travel(rigid, free)
+    effect = np.max(np.abs(want - without))
+    assert effect > 2e-5                                           # the twist does move the wheels
+    assert np.max(np.abs(got - want)) <= 0.01 * effect, (np.max(np.abs(got - want)), effect)
+
+
 def test_the_packaged_hidden_effects_file_places_on_the_f4():
     from aero_rig_nodes.physics.vehicle.params import config_path
 

@@ -27,7 +27,7 @@ class F4Equations:
                  tire_rate_change: tuple[int, float] = (0, 0.0), unsprung_mass_change: tuple[int, float] = (0, 0.0),
                  torsion_Nmprad: float | None = None, cg_shift_m: float = 0.0,
                  damper_knee: tuple[int, float, float] = (0, 1.0, 0.0)) -> None:
-        """``bump``: (corner, gap m, rate N/m) of a bump stop; ``wheel_rate_change``: (corner, N/m)
+        """``bump``: (corner, gap m, rate N/m) of a bump stop (corner a tuple: the same stop at each); ``wheel_rate_change``: (corner, N/m)
         added to that corner's wheel rate (a spring the nominal does not know); ``bar_rate_change``:
         (axle 0 front / 1 rear, N/m of wheel-travel difference) added to that bar; ``mass_change_kg``
         added to the sprung mass at the CG; ``damper_rate_change``, ``tire_rate_change``,
@@ -89,8 +89,9 @@ class F4Equations:
         for left, right, kb in self.bar:
             f[left] += kb * (s[left] - s[right])
             f[right] -= kb * (s[left] - s[right])
-        i, gap, rate = self.bump
-        f[i] += rate * max(s[i] - gap, 0.0)
+        i, gap, rate = self.bump             # i: a corner, or a tuple of them (an axle's packers)
+        for c in np.atleast_1d(i):
+            f[c] += rate * max(s[c] - gap, 0.0)
         j, knee, drop = self.knee
         f[j] -= drop * max(abs(sv[j]) - knee, 0.0) * np.sign(sv[j])
         return f, s

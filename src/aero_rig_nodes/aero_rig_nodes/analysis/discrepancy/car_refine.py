@@ -24,7 +24,7 @@ import numpy as np
 from scipy import optimize
 
 from aero_rig_nodes.physics.effects import REGISTRY
-from aero_rig_nodes.physics.effects.on_car import CarEffect, CarEffectSimulator
+from aero_rig_nodes.physics.effects.on_car import CarEffect, CarEffectSimulator, place_effect
 from aero_rig_nodes.physics.effects.car_terms import CAR_TERMS
 from aero_rig_nodes.physics.errors import ParameterError, PhysicsError
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
@@ -85,26 +85,31 @@ def indistinguishable(n_values: int) -> float:
     return math.sqrt(2.0 * n_values)
 
 
-def _simulate(res: CarResidual, cand: CarEffect, upto: int | None = None) -> np.ndarray:
-    """The record's channels (its first ``upto`` samples) of the car with what is explained and the candidate."""
-    return res.channels_of(res.run(CarEffectSimulator(res.config, res.effects + [cand], res.dt), upto))
+def _simulate(res: CarResidual, cand: Sequence[CarEffect], upto: int | None = None) -> np.ndarray:
+    """The record's channels (its first ``upto`` samples) of the car with what is explained and the
+    candidate (one effect at a corner, or at each corner of an axle)."""
+    return res.channels_of(res.run(CarEffectSimulator(res.config, res.effects + list(cand), res.dt), upto))
 
 
 class _Fit:
     """The weighted residual of one candidate as a function of its free parameters, and its
     Jacobian by forward differences, all variants in one batched run (``run_variants``)."""
 
-    def __init__(self, res: CarResidual, effect, corner: str, free, fixed: Mapping[str, float]) -> None:
-        self.res, self.effect, self.corner, self.free, self.fixed = res, effect, corner, free, dict(fixed)
+    def __init__(self, res: CarResidual, effect, where: str, free, fixed: Mapping[str, float]) -> None:
+        self.res, self.effect, self.where, self.free, self.fixed = res, effect, where, free, dict(fixed)
         self.base = res.base
         # The trials' samples: the fit part is the record's first samples, at most FIT_WINDOW_S of them.
         self.n_fit = min(int(res.fit.sum()), int(round(FIT_WINDOW_S / res.dt)))
-        # Held forces alone at the candidate's corner: the variants go in one batch.
-        self.batched = effect.linear_terms(effect.defaults()) is None and not any(
-            ce.effect.linear_terms(ce.params) is None for ce in res.effects)
+        # Held forces alone at the candidate's one corner: the variants go in one batch (at an
+        # axle's two corners, least_squares' own differences: the batch kernel is one corner's).
+        self.batched = (effect.linear_terms(effect.defaults()) is None and where in res.config.corner_names
+                        and not any(ce.effect.linear_terms(ce.params) is None for ce in res.effects))
 
     def params(self, x: np.ndarray) -> dict[str, float]:
         return {**self.fixed, **{p.name: float(v) for p, v in zip(self.free, x)}}
+
+    def placed(self, x: np.ndarray) -> tuple[CarEffect, ...]:
+        return place_effect(self.res.config, self.effect, self.where, self.params(x))
 
     def _weighted(self, model: np.ndarray) -> np.ndarray:
         n = model.shape[0]
@@ -113,7 +118,7 @@ class _Fit:
     def residual(self, x: np.ndarray, upto: int | None = None) -> np.ndarray:
         """The weighted residual of the record's first ``upto`` samples (all: None)."""
         try:
-            return self._weighted(_simulate(self.res, CarEffect(self.effect, self.corner, self.params(x)), upto))
+            return self._weighted(_simulate(self.res, self.placed(x), upto))
         except PhysicsError:
             return np.full(self.res.w0[:upto].size, 1e6)      # a diverging car: far from the record
 
@@ -122,9 +127,10 @@ class _Fit:
         steps = np.where(x + steps <= hi, steps, -steps)
         points = [x] + [x + np.eye(len(x))[i] * steps[i] for i in range(len(x))]
         res = self.res
-        sim = CarEffectSimulator(res.config, res.effects + [CarEffect(self.effect, self.corner, self.params(x))], res.dt)
+        placed = self.placed(x)
+        sim = CarEffectSimulator(res.config, res.effects + list(placed), res.dt)
         try:
-            outs = res.run_variants(sim, [[self.params(p)] for p in points], upto=self.n_fit)
+            outs = res.run_variants(sim, [[self.params(p)] * len(placed) for p in points], upto=self.n_fit)
         except PhysicsError:
             return np.zeros((self.n_fit * self.res.w0.shape[1], len(x)))
         r = [self._weighted(res.channels_of(o)) for o in outs]
@@ -212,15 +218,16 @@ def _to_refine(screened: Sequence[CarCandidate]) -> list[CarCandidate]:
     return [c for c in significant if c.gain_hold >= REFINE_SHARE * best][:MAX_REFINED]
 
 
-def explain(explained: Explained, found: RefinedCandidate) -> Explained:
-    """``explained`` with ``found`` added: an effect at a corner, a change of the car, or a sensor."""
+def explain(config: VehicleConfig, explained: Explained, found: RefinedCandidate) -> Explained:
+    """``explained`` with ``found`` added: an effect at a corner (or at each corner of an axle of
+    ``config``), a change of the car, or a sensor."""
     value = next(iter(found.params.values()))
     if found.effect in SENSOR_FAULTS:
         return replace(explained, sensors=explained.sensors + ((found.effect, found.where, value),))
     if found.effect in CAR_TERMS:
         return replace(explained, car_terms=explained.car_terms + ((found.effect, found.where, value),))
-    effect = CarEffect(REGISTRY[found.effect], found.where, dict(found.params))
-    return replace(explained, effects=explained.effects + (effect,))
+    placed = place_effect(config, REGISTRY[found.effect], found.where, dict(found.params))
+    return replace(explained, effects=explained.effects + placed)
 
 
 def _stage(res: CarResidual, record: MeasuredRecord, config: VehicleConfig, need_gain: float = 0.0
@@ -249,7 +256,7 @@ def find_car_effect(record: MeasuredRecord, config: VehicleConfig) -> CarFinding
         return CarFinding("no significant effect", None, (), j0_hold, screened)
     best = refined[0]
     twins = tuple(r for r in refined[1:] if r.j_hold - best.j_hold < indistinguishable(n_hold))
-    found, explained = [best], explain(Explained(), best)
+    found, explained = [best], explain(config, Explained(), best)
     while len(found) < MAX_EFFECTS and not twins:
         res = CarResidual(record, config, explained, sigma=res.sigma)
         left = float(np.sum(res.w0[res.hold] ** 2))
@@ -261,13 +268,13 @@ def find_car_effect(record: MeasuredRecord, config: VehicleConfig) -> CarFinding
                 or left - more[0].j_hold < remnant):
             break
         found.append(more[0])
-        explained = explain(explained, more[0])
+        explained = explain(config, explained, more[0])
     j_left = found[-1].j_hold
     if len(found) > 1:
         found = _backfit(record, config, found, res.sigma)
         best, explained = found[0], Explained()
         for f in found:
-            explained = explain(explained, f)
+            explained = explain(config, explained, f)
         whole = CarResidual(record, config, explained, sigma=res.sigma)
         j_left = float(np.sum(whole.w0[whole.hold] ** 2))
     share = (j0_hold - j_left) / max(j0_hold - floor, 1e-12)
@@ -295,7 +302,7 @@ def channel_change(record: MeasuredRecord, config: VehicleConfig, found: Sequenc
     def model(items: Sequence[RefinedCandidate]) -> np.ndarray:
         explained = Explained()
         for g in items:
-            explained = explain(explained, g)
+            explained = explain(config, explained, g)
         return CarResidual(record, config, explained, sigma=sigma).base
     change = model(found) - model([g for j, g in enumerate(found) if j != i])
     return np.sqrt(np.mean(change ** 2, axis=0)) / sigma
@@ -323,7 +330,7 @@ def _backfit(record: MeasuredRecord, config: VehicleConfig, found: Sequence[Refi
             continue
         others = Explained()
         for g in out[:i] + out[i + 1:]:
-            others = explain(others, g)
+            others = explain(config, others, g)
         res = CarResidual(record, config, others, sigma=sigma)
         j0_fit, j0_hold = float(np.sum(res.w0[res.fit] ** 2)), float(np.sum(res.w0[res.hold] ** 2))
         out[i] = _refined(res, CarCandidate(f.effect, f.where, dict(f.params), 0.0, 0.0, True), j0_fit, j0_hold)

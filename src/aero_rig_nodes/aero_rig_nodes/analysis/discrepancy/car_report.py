@@ -46,7 +46,7 @@ def car_report(record: MeasuredRecord, config: VehicleConfig, finding: CarFindin
     before = CarResidual(record, config)
     explained = Explained()
     for found in finding.effects:
-        explained = explain(explained, found)
+        explained = explain(config, explained, found)
     after = CarResidual(record, config, explained, sigma=before.sigma) if finding.effects else before
     rows_before, rows_after = _held_out_rms(record, before), _held_out_rms(record, after)
     channels = [{"channel": ch, "unit": UNITS[ch], "noise": float(before.sigma[j]), "before_rms": rows_before[ch],

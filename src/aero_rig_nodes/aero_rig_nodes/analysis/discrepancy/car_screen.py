@@ -200,9 +200,20 @@ class CarResidual:
         return self._about_zero(np.asarray(self._responses[corner].run(forces, x0))) / self.sigma
 
 
-def _screen_one(res: CarResidual, effect: Effect, corner: str) -> CarCandidate | None:
-    sig = res.signals(corner)
-    n = sig.road_m.size
+def _axle_signals(res: CarResidual, corners: tuple[str, ...]) -> Signals:
+    """The corners' signals end to end: an axle's screening grid (a gap's quantiles) over both."""
+    sigs = [res.signals(c) for c in corners]
+    return Signals(*[np.concatenate(v) if isinstance(v[0], np.ndarray) else v[0] for v in zip(*sigs)])
+
+
+def _screen_one(res: CarResidual, effect: Effect, where: str) -> CarCandidate | None:
+    """The effect at a corner, or at an axle (the same parameters at its corners: their responses summed)."""
+    config = res.config
+    corners = ((where,) if where in config.corner_names else
+               tuple(config.corner_names[c] for c in config.axle_corners[config.axle_names.index(where)]))
+    sigs = {c: res.signals(c) for c in corners}
+    sig = sigs[where] if len(corners) == 1 else _axle_signals(res, corners)
+    n = sigs[corners[0]].road_m.size
     lin = [p for p in effect.parameters if p.fit and p.linear]
     if not lin:
         return None
@@ -211,7 +222,8 @@ def _screen_one(res: CarResidual, effect: Effect, corner: str) -> CarCandidate |
     best = None
     for point in screen_points(effect, sig):
         base = {**effect.defaults(), **point, **{p.name: 0.0 for p in lin}}
-        cols = [res.response(corner, force_matrix(effect.force(sig, {**base, p.name: 1.0}), n)) for p in lin]
+        cols = [sum(res.response(c, force_matrix(effect.force(sigs[c], {**base, p.name: 1.0}), n)) for c in corners)
+                for p in lin]
         a = np.column_stack([c[res.fit].ravel() for c in cols])
         theta, *_ = np.linalg.lstsq(a, res.w0[res.fit].ravel(), rcond=None)
         theta = np.array([np.clip(t, *bounds[p.name]) for t, p in zip(theta, lin)])
@@ -222,7 +234,7 @@ def _screen_one(res: CarResidual, effect: Effect, corner: str) -> CarCandidate |
             best = ({**point, **{p.name: float(t) for p, t in zip(lin, theta)}}, j_fit, j_hold)
     params, j_fit, j_hold = best
     gain_hold = j0_hold - j_hold
-    return CarCandidate(effect.name, corner, params, j0_fit - j_fit, gain_hold,
+    return CarCandidate(effect.name, where, params, j0_fit - j_fit, gain_hold,
                         gain_hold >= min_gain(int(res.hold.sum()) * res.w0.shape[1]))
 
 
@@ -283,8 +295,9 @@ def screen_car(record: MeasuredRecord, config: VehicleConfig, *,
     for name, effect in REGISTRY.items():
         if name in NOT_ON_THE_CAR or "aero_N" in effect.acts_on or effect.stick_slip:
             continue
-        for corner in config.corner_names:
-            row = _screen_one(res, effect, corner)
+        axles = [a for a, c in zip(config.axle_names, config.axle_corners) if len(c) == 2] if effect.per_axle else []
+        for where in list(config.corner_names) + axles:
+            row = _screen_one(res, effect, where)
             if row is not None:
                 rows.append(row)
     done = res.explained.labels

@@ -177,6 +177,9 @@ class Effect:
     # Stick-slip friction (``stiction``): its contacts' forces are solved over each step by the
     # simulators, not taken from ``force`` (which is their sliding limit, for the screen).
     stick_slip: ClassVar[bool] = False
+    # On the whole car: the effect can also sit at an axle, the same parameters at both its corners
+    # (a setup set per axle: the packers' gap and rate).
+    per_axle: ClassVar[bool] = False
 
     def force(self, s: Signals, p: Mapping[str, float]) -> Forces:
         raise NotImplementedError

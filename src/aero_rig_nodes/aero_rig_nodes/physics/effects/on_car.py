@@ -44,7 +44,7 @@ from .simulate import substeps_for_mass
 from .stepping import held_forces
 from .stiction import refuse_stick_slip
 
-__all__ = ["CarEffect", "CarEffectSimulator", "CarSimResult", "car_with_effects", "car_substeps",
+__all__ = ["CarEffect", "place_effect", "CarEffectSimulator", "CarSimResult", "car_with_effects", "car_substeps",
            "CAR_STIFFNESS_STEP", "CAR_DAMPING_STEP", "CAR_MAX_SUBSTEPS"]
 
 # omega h per sub-step for a held stiffness on a wheel (the one-corner rule's 0.3 is too coarse
@@ -60,11 +60,13 @@ CAR_MAX_SUBSTEPS = 16
 
 @dataclass(frozen=True)
 class CarEffect:
-    """One effect of the library at one corner of the car, with its parameters (validated)."""
+    """One effect of the library at one corner of the car, with its parameters (validated);
+    ``at``: the axle it was placed at, when it sits there (``place_effect``: one per corner)."""
 
     effect: Effect
     corner: str
     params: Mapping[str, float] = field(default_factory=dict)
+    at: str = ""
 
     @classmethod
     def make(cls, name: str, corner: str, params: Mapping[str, float] | None = None) -> "CarEffect":
@@ -73,7 +75,20 @@ class CarEffect:
 
     @property
     def label(self) -> str:
-        return f"{self.effect.name}[{self.corner}]"
+        return f"{self.effect.name}[{self.at or self.corner}]"
+
+
+def place_effect(config: VehicleConfig, effect: Effect, where: str, params: Mapping[str, float]
+                 ) -> tuple[CarEffect, ...]:
+    """The effect at a corner, or at an axle (``Effect.per_axle``): the same parameters at each of
+    its corners, one ``CarEffect`` per corner."""
+    if where in config.corner_names:
+        return (CarEffect(effect, where, params),)
+    if where in config.axle_names and effect.per_axle:
+        corners = config.axle_corners[config.axle_names.index(where)]
+        return tuple(CarEffect(effect, config.corner_names[c], params, at=where) for c in corners)
+    axles = f" or axles {config.axle_names}" if effect.per_axle else ""
+    raise ParameterError(f"effect {effect.name}[{where}]: the car {config.name!r} has corners {config.corner_names}{axles}")
 
 
 @dataclass(frozen=True)

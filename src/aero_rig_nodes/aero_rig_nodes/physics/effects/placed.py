@@ -26,7 +26,7 @@ from ..errors import ParameterError
 from ..vehicle.config import VehicleConfig
 from .base import REGISTRY
 from .car_terms import CAR_TERMS, apply_car_term, car_term_places
-from .on_car import CarEffect
+from .on_car import CarEffect, place_effect
 
 __all__ = ["PlacedEffects", "SECTION"]
 
@@ -54,10 +54,13 @@ class PlacedEffects:
                 raise ParameterError(f"{SECTION}: {name} at {where!r}: the car {config.name!r} has it at "
                                      f"{car_term_places(config, CAR_TERMS[name])}")
             config = apply_car_term(config, name, where, value)
+        placed: list[CarEffect] = []
         for ce in self.effects:
-            if ce.corner not in config.corner_names:
-                raise ParameterError(f"{SECTION}: {ce.label}: the car {config.name!r} has corners {config.corner_names}")
-        return config, list(self.effects)
+            try:
+                placed += place_effect(config, ce.effect, ce.corner, ce.params)
+            except ParameterError as err:
+                raise ParameterError(f"{SECTION}: {err}") from None
+        return config, placed
 
     @classmethod
     def from_list(cls, entries: Any, source: str = SECTION) -> "PlacedEffects":
@@ -82,8 +85,9 @@ class PlacedEffects:
         return cls(tuple(effects), tuple(terms))
 
     def to_list(self) -> list[dict[str, Any]]:
-        out: list[dict[str, Any]] = [{"name": ce.effect.name, "at": ce.corner, **{k: float(v) for k, v in ce.params.items()}}
+        out: list[dict[str, Any]] = [{"name": ce.effect.name, "at": ce.at or ce.corner, **{k: float(v) for k, v in ce.params.items()}}
                                      for ce in self.effects]
+        out = [e for i, e in enumerate(out) if e not in out[:i]]   # an axle's effect: once
         return out + [{"name": n, "at": w, CAR_TERMS[n].parameter: float(v)} for n, w, v in self.car_terms]
 
     @classmethod

@@ -158,6 +158,7 @@ class BumpStop(Effect):
 
     name = "bump_stop"
     description = "bump stop: k (c - gap) for compression c > gap"
+    per_axle = True
     acts_on = ("suspension_N",)
     parameters = (Parameter("gap_m", "m", 0.0, 0.1, 0.02, 0.005, "compression at first contact",
                             linear=False),
