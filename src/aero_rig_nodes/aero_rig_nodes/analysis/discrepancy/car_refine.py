@@ -1,6 +1,6 @@
 """Output-error refinement of the whole car's screened candidates, and which of them holds.
 
-Each surviving candidate of ``car_screen`` (an effect at one corner) is fitted by
+Each surviving candidate of ``car_screen`` (an effect at one corner or at an axle) is fitted by
 ``scipy.optimize.least_squares`` on the full simulation of the car with that effect
 (``physics.effects.on_car``), every parameter the effect fits, within its physical bounds,
 over the fit part of the record and all channels at once (noise-weighted, as the screen);

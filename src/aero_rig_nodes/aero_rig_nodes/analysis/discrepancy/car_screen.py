@@ -1,8 +1,9 @@
 """Screening the effect library at every corner of the car against a 7-post record's residual.
 
 The whole car's first pass, as the one-corner ``screen``: each candidate (an effect of the
-library at one corner) has its force regressors evaluated on the nominal car's signals at
-that corner, pushed through the car's linear part at that corner's force inputs
+library at one corner, or at an axle for an effect set per axle: ``Effect.per_axle``, the
+same parameters at both its corners, their responses summed) has its force regressors
+evaluated on the nominal car's signals at that corner, pushed through the car's linear part at that corner's force inputs
 (``physics.effects.corner_terms``: the same columns the effect would act through) and
 fitted to the noise-weighted residual of all channels at once by linear least squares
 (nonlinear parameters on the effect's screening grid). Each candidate is scored by how much
@@ -21,8 +22,9 @@ Stated choices:
   the rig's guide friction (a 7-post car rides on its tyres, not on guides) and stick-slip
   friction (not in the whole car's simulator yet);
 * the car's own terms (``physics.effects.car_terms``: an axle's anti-roll bar, the body's
-  mass and inertias) are screened by their finite-difference sensitivity (one simulation of
-  the changed car each, at ``TERM_STEPS`` of the term's scale);
+  mass and inertias, the chassis's torsion) are screened by their finite-difference
+  sensitivity (one simulation of the changed car each, at ``TERM_STEPS`` of the term's
+  scale), and on the term's own grid where it has one (``CarTerm.grid``);
 * sensor faults are candidates too (``SENSOR_FAULTS``): a channel's gain error (measured =
   (1 + g) x the truth, regressor the model's channel) or offset (regressor 1), in that
   channel alone; physics moves several channels at once, a sensor one, which is how the
@@ -38,7 +40,7 @@ from numpy.typing import NDArray
 
 from aero_rig_nodes.physics.effects import FORCE_FIELDS, REGISTRY, Effect, Signals, sample_road_velocity
 from aero_rig_nodes.physics.effects.car_terms import CAR_TERMS, apply_car_term, car_term_places
-from aero_rig_nodes.physics.effects.on_car import CarEffect, CarEffectSimulator
+from aero_rig_nodes.physics.effects.on_car import CarEffect, CarEffectSimulator, place_effect
 from aero_rig_nodes.physics.modal import ModalSimulator
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
@@ -208,9 +210,7 @@ def _axle_signals(res: CarResidual, corners: tuple[str, ...]) -> Signals:
 
 def _screen_one(res: CarResidual, effect: Effect, where: str) -> CarCandidate | None:
     """The effect at a corner, or at an axle (the same parameters at its corners: their responses summed)."""
-    config = res.config
-    corners = ((where,) if where in config.corner_names else
-               tuple(config.corner_names[c] for c in config.axle_corners[config.axle_names.index(where)]))
+    corners = tuple(ce.corner for ce in place_effect(res.config, effect, where, effect.defaults()))
     sigs = {c: res.signals(c) for c in corners}
     sig = sigs[where] if len(corners) == 1 else _axle_signals(res, corners)
     n = sigs[corners[0]].road_m.size
