@@ -38,6 +38,8 @@ from aero_rig_nodes.physics.vehicle import CarParams, VehicleConfig  # noqa: E40
 
 OUTSIDE = "outside the library"
 NEGLIGIBLE = "negligible"
+_REAR = CarParams.named("f4_single_seater").rear_axle
+REAR_BAR_NPM = _REAR.anti_roll_bar_Nmprad / _REAR.track_m ** 2     # the rear bar's rate at the wheel pair
 
 
 @dataclass(frozen=True)
@@ -92,6 +94,8 @@ CATALOGUE = (
          {"bump_stop[rear]": {"gap_m": 0.003, "stiffness_Npm": 100000.0}}),
     Case("bar_rear", "rear bar +6 kN/m", {"bar_rate_change": (1, 6000.0)},
          {"anti_roll_bar_error[rear]": {"delta_Npm": 6000.0}}),
+    Case("bar_lash_rear", "1 mm of lash in the rear bar's links", {"bar_lash": (1, 0.001)},
+         {"anti_roll_bar_lash[rear]": {"lash_m": 0.001, "bar_rate_Npm": REAR_BAR_NPM}}),
     Case("ballast", "25 kg at the CG", {"mass_change_kg": 25.0}, {"body_mass_error[body]": {"delta_kg": 25.0}}),
     Case("cg_forward", "CG 20 mm ahead of the car file's", {"cg_shift_m": 0.02},
          {"cg_position_error[body]": {"delta_m": 0.02}}),

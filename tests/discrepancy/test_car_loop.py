@@ -136,6 +136,20 @@ def test_the_same_packers_at_both_rear_corners_are_one_bump_stop_at_the_rear_axl
     assert "bump_stop[rear]" not in [e.label for e in finding(bump=(2, 0.003, 100000.0)).effects]
 
 
+def test_lash_in_the_rear_bar_is_the_bars_lash_at_the_rear_axle():
+    """The rear bar's links with 1 mm of free play (no bar force while the rear wheel-travel
+    difference is within +-1 mm): ``anti_roll_bar_lash[rear]``, the lash within 5 %, the rate it
+    loses the bar's own within 5 %, nothing else (not a softer bar, which explains part of it)."""
+    bar = next(k for left, right, k in CONFIG.anti_roll_bars if (left, right) == (2, 3))
+    f = finding(bar_lash=(1, 0.001))
+    assert f.status == "effect found" and [e.label for e in f.effects] == ["anti_roll_bar_lash[rear]"], (
+        f.status, [e.label for e in f.effects])
+    assert f.best.params["lash_m"] == pytest.approx(0.001, rel=0.05)
+    assert f.best.params["bar_rate_Npm"] == pytest.approx(bar, rel=0.05)
+    assert within(f.best, "lash_m", 0.001) and within(f.best, "bar_rate_Npm", bar)
+    assert not f.indistinguishable
+
+
 def test_a_digressive_damper_is_a_damper_knee_at_its_corner():
     """The RL damper 1.5 kN s/m softer above 0.05 m/s at the wheel (the car file's is linear):
     its knee and slope, within 1 %, not a damper error (a straight slope change)."""

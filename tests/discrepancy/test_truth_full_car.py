@@ -142,6 +142,33 @@ def test_a_chassis_that_twists_against_the_equations_of_motion(stiffness_Nm_per_
     assert np.max(np.abs(got - want)) <= 0.01 * effect, (np.max(np.abs(got - want)), effect)
 
 
+def test_lash_in_the_rear_bar_against_the_equations_of_motion():
+    """The plant's truth car with ``anti_roll_bar_lash`` at the rear axle (one held force across
+    RL and RR) against the test's own car, whose bar carries nothing within the lash."""
+    cfg = VehicleConfig.from_car_params(PARAMS).with_aero("none")
+    trim = np.array([900.0, 900.0, 1300.0])
+    bar = next(k for left, right, k in cfg.anti_roll_bars if (left, right) == (2, 3))
+    placed = PlacedEffects.from_list([{"name": "anti_roll_bar_lash", "at": "rear", "lash_m": 0.001,
+                                       "bar_rate_Npm": bar}])
+    assert [ce.corners for ce in placed.on(cfg)[1]] == [("RL", "RR")]
+    truth = TruthFullCar(cfg, placed, DT, trim)
+    eq, rigid = F4Equations(PARAMS, DT, bar_lash=(1, 0.001)), F4Equations(PARAMS, DT)
+    road, change, road_vel = _drive(1500)
+    ref = eq.run(road, trim + change, x0=eq.static_state(road[0], trim))
+    free = rigid.run(road, trim + change, x0=rigid.static_state(road[0], trim))
+    from_zero = trim_outputs(cfg, trim)
+    got = np.array([truth.step(road[k], change[k], road_vel[k]).suspension_compression_m.copy()
+                    for k in range(len(road) - 1)])
+    got += [from_zero[f"suspension_compression_m[{c}]"] for c in cfg.corner_names]
+    travel = lambda car, s: s[1:, 3:7] - np.array([car.corner_heights(q) for q in s[1:, :car.nq]])  # noqa: E731
+    want, without = travel(eq, ref), travel(rigid, free)
+    effect = np.max(np.abs(want - without), axis=0)
+    assert effect[2] > 2e-5 and effect[3] > 2e-5                  # the lash moves both rear wheels (60 um here)
+    # The held force over a sub-step misplaces the bar's kinks: at the stiffness rule's sub-step
+    # (0.5 ms here) 1.3 %; at the lash's own (``LASH_STEP_S``, 0.25 ms) within 1 %, as the bump stop's.
+    assert np.max(np.abs(got - want)) <= 0.01 * effect[2:].max(), (np.max(np.abs(got - want)), effect)
+
+
 def test_the_packaged_hidden_effects_file_places_on_the_f4():
     from aero_rig_nodes.physics.vehicle.params import config_path
 

@@ -26,7 +26,8 @@ class F4Equations:
                  mass_change_kg: float = 0.0, damper_rate_change: tuple[int, float] = (0, 0.0),
                  tire_rate_change: tuple[int, float] = (0, 0.0), unsprung_mass_change: tuple[int, float] = (0, 0.0),
                  torsion_Nmprad: float | None = None, cg_shift_m: float = 0.0,
-                 damper_knee: tuple[int, float, float] = (0, 1.0, 0.0)) -> None:
+                 damper_knee: tuple[int, float, float] = (0, 1.0, 0.0),
+                 bar_lash: tuple[int, float] = (0, 0.0)) -> None:
         """``bump``: (corner, gap m, rate N/m) of a bump stop (corner a tuple: the same stop at each); ``wheel_rate_change``: (corner, N/m)
         added to that corner's wheel rate (a spring the nominal does not know); ``bar_rate_change``:
         (axle 0 front / 1 rear, N/m of wheel-travel difference) added to that bar; ``mass_change_kg``
@@ -38,7 +39,9 @@ class F4Equations:
         inertia is split between them as the sprung mass is (front share b / wheelbase); the
         project's car models the same chassis in other coordinates (mean roll and twist). ``cg_shift_m``: the CG
         sits that far ahead of the file's (every x from it that much less, inertias about it the same).
-        ``damper_knee``: (corner, knee m/s, slope drop N s/m): that damper's slope lower above the knee."""
+        ``damper_knee``: (corner, knee m/s, slope drop N s/m): that damper's slope lower above the knee.
+        ``bar_lash``: (axle 0 front / 1 rear, lash m): that bar carries nothing while the wheel-travel
+        difference is within +-lash, its rate beyond it."""
         ch, fa, ra = p.chassis, p.front_axle, p.rear_axle
         a, b = ch.cg_to_front_axle_m, ch.cg_to_rear_axle_m
         axles = [fa, fa, ra, ra]
@@ -67,6 +70,7 @@ class F4Equations:
         self.kt[tire_rate_change[0]] += tire_rate_change[1]
         self.mu[unsprung_mass_change[0]] += unsprung_mass_change[1]
         self.knee = damper_knee
+        self.lash = bar_lash
         self.torsion = torsion_Nmprad
         self.nq = 7 if torsion_Nmprad is None else 8     # z, theta, phi (front), 4 wheels [, phi rear]
         self.front_share = b / (a + b)
@@ -86,9 +90,12 @@ class F4Equations:
         s = q[3:7] - self.corner_heights(q)
         sv = v[3:7] - self.corner_heights(v)
         f = self.k * s + self.c * sv
-        for left, right, kb in self.bar:
-            f[left] += kb * (s[left] - s[right])
-            f[right] -= kb * (s[left] - s[right])
+        for axle, (left, right, kb) in enumerate(self.bar):
+            d = s[left] - s[right]
+            if axle == self.lash[0]:
+                d = d - min(max(d, -self.lash[1]), self.lash[1])   # the bar's twist beyond its lash
+            f[left] += kb * d
+            f[right] -= kb * d
         i, gap, rate = self.bump             # i: a corner, or a tuple of them (an axle's packers)
         for c in np.atleast_1d(i):
             f[c] += rate * max(s[c] - gap, 0.0)

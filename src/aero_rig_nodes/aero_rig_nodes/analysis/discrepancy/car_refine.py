@@ -23,7 +23,7 @@ from typing import Mapping, Sequence
 import numpy as np
 from scipy import optimize
 
-from aero_rig_nodes.physics.effects import REGISTRY
+from aero_rig_nodes.physics.effects.across_axle import car_effect
 from aero_rig_nodes.physics.effects.on_car import CarEffect, CarEffectSimulator, place_effect
 from aero_rig_nodes.physics.effects.car_terms import CAR_TERMS
 from aero_rig_nodes.physics.errors import ParameterError, PhysicsError
@@ -139,7 +139,7 @@ class _Fit:
 
 def refine_car(res: CarResidual, cand: CarCandidate) -> RefinedCandidate:
     """One candidate fitted by output error (module docstring)."""
-    effect = REGISTRY[cand.effect]
+    effect = car_effect(cand.effect)
     free = [p for p in effect.parameters if p.fit]
     bounds = effect.bounds(None)
     lo = np.array([bounds[p.name][0] for p in free])
@@ -226,7 +226,7 @@ def explain(config: VehicleConfig, explained: Explained, found: RefinedCandidate
         return replace(explained, sensors=explained.sensors + ((found.effect, found.where, value),))
     if found.effect in CAR_TERMS:
         return replace(explained, car_terms=explained.car_terms + ((found.effect, found.where, value),))
-    placed = place_effect(config, REGISTRY[found.effect], found.where, dict(found.params))
+    placed = place_effect(config, car_effect(found.effect), found.where, dict(found.params))
     return replace(explained, effects=explained.effects + placed)
 
 

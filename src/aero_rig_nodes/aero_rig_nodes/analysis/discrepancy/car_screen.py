@@ -38,7 +38,8 @@ from typing import Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from aero_rig_nodes.physics.effects import FORCE_FIELDS, REGISTRY, Effect, Signals, sample_road_velocity
+from aero_rig_nodes.physics.effects import FORCE_FIELDS, REGISTRY, SIGNAL_INPUTS, Effect, Signals, sample_road_velocity
+from aero_rig_nodes.physics.effects.across_axle import AXLE_EFFECTS
 from aero_rig_nodes.physics.effects.car_terms import CAR_TERMS, apply_car_term, car_term_places
 from aero_rig_nodes.physics.effects.on_car import CarEffect, CarEffectSimulator, place_effect
 from aero_rig_nodes.physics.modal import ModalSimulator
@@ -202,18 +203,31 @@ class CarResidual:
         return self._about_zero(np.asarray(self._responses[corner].run(forces, x0))) / self.sigma
 
 
-def _axle_signals(res: CarResidual, corners: tuple[str, ...]) -> Signals:
-    """The corners' signals end to end: an axle's screening grid (a gap's quantiles) over both."""
-    sigs = [res.signals(c) for c in corners]
-    return Signals(*[np.concatenate(v) if isinstance(v[0], np.ndarray) else v[0] for v in zip(*sigs)])
+def _signals_of(res: CarResidual, ce: CarEffect) -> Signals:
+    """The signals an effect placed on the car sees: its corner's, or across an axle the left
+    corner's minus the right's (``across_axle``)."""
+    sig = res.signals(ce.corner)
+    if not ce.partner:
+        return sig
+    other = res.signals(ce.partner)
+    return Signals(*[a - b if name in SIGNAL_INPUTS[:4] else a for name, a, b in zip(Signals._fields, sig, other)])
+
+
+def _response_of(res: CarResidual, ce: CarEffect, forces: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The weighted channels' response to the effect's forces where it acts (opposite at a partner)."""
+    out = res.response(ce.corner, forces)
+    return out - res.response(ce.partner, forces) if ce.partner else out
 
 
 def _screen_one(res: CarResidual, effect: Effect, where: str) -> CarCandidate | None:
-    """The effect at a corner, or at an axle (the same parameters at its corners: their responses summed)."""
-    corners = tuple(ce.corner for ce in place_effect(res.config, effect, where, effect.defaults()))
-    sigs = {c: res.signals(c) for c in corners}
-    sig = sigs[where] if len(corners) == 1 else _axle_signals(res, corners)
-    n = sigs[corners[0]].road_m.size
+    """The effect at a corner, or at an axle (the same parameters at its corners, their responses
+    summed; or across it)."""
+    placed = place_effect(res.config, effect, where, effect.defaults())
+    sigs = [_signals_of(res, ce) for ce in placed]
+    # The screening grid (a gap's quantiles) over every place's signals, end to end.
+    sig = sigs[0] if len(sigs) == 1 else Signals(*[np.concatenate(v) if isinstance(v[0], np.ndarray) else v[0]
+                                                  for v in zip(*sigs)])
+    n = sigs[0].road_m.size
     lin = [p for p in effect.parameters if p.fit and p.linear]
     if not lin:
         return None
@@ -222,8 +236,8 @@ def _screen_one(res: CarResidual, effect: Effect, where: str) -> CarCandidate | 
     best = None
     for point in screen_points(effect, sig):
         base = {**effect.defaults(), **point, **{p.name: 0.0 for p in lin}}
-        cols = [sum(res.response(c, force_matrix(effect.force(sigs[c], {**base, p.name: 1.0}), n)) for c in corners)
-                for p in lin]
+        cols = [sum(_response_of(res, ce, force_matrix(effect.force(sg, {**base, p.name: 1.0}), n))
+                    for ce, sg in zip(placed, sigs)) for p in lin]
         a = np.column_stack([c[res.fit].ravel() for c in cols])
         theta, *_ = np.linalg.lstsq(a, res.w0[res.fit].ravel(), rcond=None)
         theta = np.array([np.clip(t, *bounds[p.name]) for t, p in zip(theta, lin)])
@@ -292,11 +306,15 @@ def screen_car(record: MeasuredRecord, config: VehicleConfig, *,
     (``residual``: the nominal car on this record, when the caller has it already)."""
     res = residual or CarResidual(record, config)
     rows = []
-    for name, effect in REGISTRY.items():
+    axles = [a for a, c in zip(config.axle_names, config.axle_corners) if len(c) == 2]
+    barred = [a for a, c in zip(config.axle_names, config.axle_corners)
+              if any((left, right) == tuple(c) and k > 0 for left, right, k in config.anti_roll_bars)]
+    for name, effect in [*REGISTRY.items(), *AXLE_EFFECTS.items()]:
         if name in NOT_ON_THE_CAR or "aero_N" in effect.acts_on or effect.stick_slip:
             continue
-        axles = [a for a, c in zip(config.axle_names, config.axle_corners) if len(c) == 2] if effect.per_axle else []
-        for where in list(config.corner_names) + axles:
+        # Across an axle: only where it has a bar (the one across-axle effect is the bar's lash).
+        places = barred if effect.across_axle else list(config.corner_names) + (axles if effect.per_axle else [])
+        for where in places:
             row = _screen_one(res, effect, where)
             if row is not None:
                 rows.append(row)

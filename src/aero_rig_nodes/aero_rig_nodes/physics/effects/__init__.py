@@ -25,4 +25,5 @@ __all__, __getattr__, __dir__ = lazy_exports(__name__, {
     "placed": ("PlacedEffects",),
     "truth_full_car": ("TruthFullCar",),
     "car_terms": ("CAR_TERMS", "CarTerm", "apply_car_term", "car_term_places"),
+    "across_axle": ("AXLE_EFFECTS", "AntiRollBarLash", "car_effect"),
 })

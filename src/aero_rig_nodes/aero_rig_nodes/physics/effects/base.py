@@ -180,6 +180,8 @@ class Effect:
     # On the whole car: the effect can also sit at an axle, the same parameters at both its corners
     # (a setup set per axle: the packers' gap and rate).
     per_axle: ClassVar[bool] = False
+    # On the whole car only (``across_axle``): the effect acts across an axle's two corners.
+    across_axle: ClassVar[bool] = False
 
     def force(self, s: Signals, p: Mapping[str, float]) -> Forces:
         raise NotImplementedError

@@ -67,6 +67,12 @@ class CarEffect:
     corner: str
     params: Mapping[str, float] = field(default_factory=dict)
     at: str = ""
+    partner: str = ""      # an effect across an axle (``across_axle``): the right corner, opposite the left
+
+    @property
+    def corners(self) -> tuple[str, ...]:
+        """The corners whose forces it sets."""
+        return (self.corner, self.partner) if self.partner else (self.corner,)
 
     @classmethod
     def make(cls, name: str, corner: str, params: Mapping[str, float] | None = None) -> "CarEffect":
@@ -80,15 +86,20 @@ class CarEffect:
 
 def place_effect(config: VehicleConfig, effect: Effect, where: str, params: Mapping[str, float]
                  ) -> tuple[CarEffect, ...]:
-    """The effect at a corner, or at an axle (``Effect.per_axle``): the same parameters at each of
-    its corners, one ``CarEffect`` per corner."""
-    if where in config.corner_names:
+    """The effect at a corner, or at an axle: an effect set per axle (``Effect.per_axle``) with
+    the same parameters at each of its corners, one ``CarEffect`` per corner; one across the
+    axle (``Effect.across_axle``) as one ``CarEffect`` at its left corner, the right its partner."""
+    two = [a for a, c in zip(config.axle_names, config.axle_corners) if len(c) == 2]
+    if where in config.corner_names and not effect.across_axle:
         return (CarEffect(effect, where, params),)
-    if where in config.axle_names and effect.per_axle:
-        corners = config.axle_corners[config.axle_names.index(where)]
-        return tuple(CarEffect(effect, config.corner_names[c], params, at=where) for c in corners)
-    axles = f" or axles {config.axle_names}" if effect.per_axle else ""
-    raise ParameterError(f"effect {effect.name}[{where}]: the car {config.name!r} has corners {config.corner_names}{axles}")
+    if where in two and (effect.per_axle or effect.across_axle):
+        left, right = (config.corner_names[c] for c in config.axle_corners[config.axle_names.index(where)])
+        if effect.across_axle:
+            return (CarEffect(effect, left, params, at=where, partner=right),)
+        return (CarEffect(effect, left, params, at=where), CarEffect(effect, right, params, at=where))
+    places = (f"axles {tuple(two)}" if effect.across_axle else
+              f"corners {config.corner_names}" + (f" or axles {tuple(two)}" if effect.per_axle else ""))
+    raise ParameterError(f"effect {effect.name}[{where}]: the car {config.name!r} has {places}")
 
 
 @dataclass(frozen=True)
@@ -243,7 +254,7 @@ class CarEffectSimulator:
             y = np.array(ModalSimulator(self._ad, self._bd[:, :nd], self.sysc.C, d).run(u, x0))
             return CarSimResult(_left_limits(y, u, d, left, self._rest(u)), self.labels,
                                 np.zeros((len(u), 0)), 1)
-        corners = {ce.corner for ce in self.nonlinear}
+        corners = {c for ce in self.nonlinear for c in ce.corners}
         forces = (self._one_corner_forces(u, x0, corners.pop(), [[dict(ce.params) for ce in self.nonlinear]])[0]
                   if len(corners) == 1 else self._held_forces(u, x0))          # (N * ns, 5 * n_corners)
         return self._result(u, x0, forces, left)
@@ -255,7 +266,7 @@ class CarEffectSimulator:
         mapping per effect in ``nonlinear`` order; all at one corner), stepped together by the
         one-corner kernel's batch: a finite-difference Jacobian costs about one run. The
         sub-steps are this simulator's, whatever a variant's own rule would ask."""
-        corners = {ce.corner for ce in self.nonlinear}
+        corners = {c for ce in self.nonlinear for c in ce.corners}
         if len(corners) != 1 or any(len(v) != len(self.nonlinear) for v in variants):
             raise PhysicsError("run_variants: nonlinear effects at one corner, one parameter mapping each per variant")
         u, x0 = self._prepare(road_m, loader_force_N, start, road_vel_mps)
@@ -338,16 +349,17 @@ class CarEffectSimulator:
         used: list[int] = []
         plan = []
         for ce in self.nonlinear:
-            base = cfg.corner_names.index(ce.corner) * len(FORCE_FIELDS)
             slots = []
-            for field_name in ce.effect.acts_on:
-                col = base + FORCE_FIELDS.index(field_name)
-                if col not in used:
-                    used.append(col)
-                slots.append((FORCE_FIELDS.index(field_name), used.index(col)))
+            for corner, sign in zip(ce.corners, (1.0, -1.0)):   # across an axle: the right corner opposite
+                base = cfg.corner_names.index(corner) * len(FORCE_FIELDS)
+                for field_name in ce.effect.acts_on:
+                    col = base + FORCE_FIELDS.index(field_name)
+                    if col not in used:
+                        used.append(col)
+                    slots.append((FORCE_FIELDS.index(field_name), used.index(col), sign))
             road_i = inputs.index(f"road_m[{ce.corner}]"), inputs.index(f"road_vel_mps[{ce.corner}]")
             plan.append((ce.effect, dict(ce.params), road_i, slots))
-        rows = np.vstack([c[[labels.index(f"{s}[{ce.corner}]") for s in CORNER_SIGNALS]] for ce in self.nonlinear])
+        rows = np.vstack([signal_rows_of(c, labels, ce) for ce in self.nonlinear])
         bf = self._bd[:, nd:][:, used]
         held = np.zeros((len(drive), len(used)))
         ad, x, f64 = self._ad, x0.copy(), np.float64
@@ -357,14 +369,23 @@ class CarEffectSimulator:
             for e, (effect, p, (ri, vi), slots) in enumerate(plan):
                 sd, ud, sv, uv = sig[4 * e:4 * e + 4]
                 out = effect.force(Signals(f64(sd), f64(ud), f64(sv), f64(uv), u_sub[k, ri], u_sub[k, vi]), p)
-                for field_i, slot in slots:
-                    f[slot] += out[field_i]
+                for field_i, slot, sign in slots:
+                    f[slot] += sign * out[field_i]
             x = ad @ x + drive[k] + bf @ f
         if not np.all(np.isfinite(held)):
             raise PhysicsError("the effects' forces diverged (a NaN or inf): the car with these effects is unstable")
         forces = np.zeros((len(drive), len(FORCE_FIELDS) * cfg.n_corners))
         forces[:, used] = held
         return forces
+
+
+def signal_rows_of(c: NDArray[np.float64], labels: Sequence[str], ce: CarEffect) -> NDArray[np.float64]:
+    """The output rows (4, n) of the effect's signals (``CORNER_SIGNALS``): its corner's, or across
+    an axle the left corner's minus the right's."""
+    rows = c[[labels.index(f"{s}[{ce.corner}]") for s in CORNER_SIGNALS]]
+    if ce.partner:
+        rows = rows - c[[labels.index(f"{s}[{ce.partner}]") for s in CORNER_SIGNALS]]
+    return rows
 
 
 def _left_limits(y: NDArray[np.float64], held: NDArray[np.float64], d: NDArray[np.float64], left: bool,

@@ -24,6 +24,7 @@ import yaml
 
 from ..errors import ParameterError
 from ..vehicle.config import VehicleConfig
+from .across_axle import AXLE_EFFECTS, car_effect
 from .base import REGISTRY
 from .car_terms import CAR_TERMS, apply_car_term, car_term_places
 from .on_car import CarEffect, place_effect
@@ -77,10 +78,11 @@ class PlacedEffects:
             params = {k: v for k, v in entry.items() if k not in ("name", "at")}
             if name in CAR_TERMS:
                 terms.append(_car_term(where, name, at, params))
-            elif name in REGISTRY:
-                effects.append(CarEffect(REGISTRY[name], at, REGISTRY[name].validate(params, f"{where}.{name}")))
+            elif name in REGISTRY or name in AXLE_EFFECTS:
+                effect = car_effect(name)
+                effects.append(CarEffect(effect, at, effect.validate(params, f"{where}.{name}")))
             else:
-                raise ParameterError(f"{where}.name = {name!r}: not an effect ({', '.join(REGISTRY)}) "
+                raise ParameterError(f"{where}.name = {name!r}: not an effect ({', '.join([*REGISTRY, *AXLE_EFFECTS])}) "
                                      f"or a car term ({', '.join(CAR_TERMS)})")
         return cls(tuple(effects), tuple(terms))
 

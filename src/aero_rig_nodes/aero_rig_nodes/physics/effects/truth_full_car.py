@@ -28,8 +28,7 @@ from ..vehicle.discrete import CarState
 from ..vehicle.statespace import CORNER_FIELDS
 from ..vehicle.statics import static_tire_load_N, trim_outputs
 from .base import FORCE_FIELDS, Signals
-from .corner_terms import CORNER_SIGNALS
-from .on_car import car_substeps, car_with_effects
+from .on_car import car_substeps, car_with_effects, signal_rows_of
 from .placed import PlacedEffects
 
 __all__ = ["TruthFullCar"]
@@ -52,11 +51,12 @@ class TruthFullCar:
         self._c, self._du, self._df = (np.asarray(self.sysc.C), np.asarray(self.sysc.D)[:, :self._nd],
                                        np.asarray(self.sysc.D)[:, self._nd:])
         labels, inputs = list(self.sysc.output_labels), list(self.sysc.input_labels)
-        self._rows = [np.asarray(self.sysc.C)[[labels.index(f"{s}[{ce.corner}]") for s in CORNER_SIGNALS]]
-                      for ce in self.nonlinear]
+        self._rows = [signal_rows_of(np.asarray(self.sysc.C), labels, ce) for ce in self.nonlinear]
         self._post = [(inputs.index(f"road_m[{ce.corner}]"), inputs.index(f"road_vel_mps[{ce.corner}]"))
                       for ce in self.nonlinear]
-        self._base = [config.corner_names.index(ce.corner) * len(FORCE_FIELDS) for ce in self.nonlinear]
+        # Each effect's force blocks: its corner's, and opposite at its partner's (across an axle).
+        self._base = [[(config.corner_names.index(c) * len(FORCE_FIELDS), sign) for c, sign in zip(ce.corners, (1.0, -1.0))]
+                      for ce in self.nonlinear]
         self._trim_u = np.zeros(self._nd)
         self._trim_u[nc:nc + nl] = np.asarray(trim_load_N, float).reshape(nl)
         nominal = trim_outputs(config, self._trim_u[nc:nc + nl])
@@ -112,7 +112,8 @@ class TruthFullCar:
             sd, ud, sv, uv = (rows @ x).tolist()
             out = ce.effect.force(Signals(np.float64(sd), np.float64(ud), np.float64(sv), np.float64(uv),
                                           u[ri], u[vi]), ce.params)
-            f[base:base + len(FORCE_FIELDS)] += np.asarray(out, float)
+            for block, sign in base:
+                f[block:block + len(FORCE_FIELDS)] += sign * np.asarray(out, float)
         return f
 
     def _equilibrium(self) -> NDArray[np.float64]:
