@@ -119,24 +119,31 @@ def test_an_axles_packers_place_at_both_its_corners_and_write_back_once(tmp_path
         PlacedEffects.from_list([{"name": "spring_error", "at": "rear", "delta_Npm": 1.0}]).on(cfg)
 
 
+def _against_the_equations(entry: dict, **truth) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The wheel travels of the plant's truth car with one placed ``entry``, of the test's own
+    car with ``truth`` (``F4Equations`` keywords) and of the test's car without it, on the same
+    drive from the same trim (no wings: the written-out car has none)."""
+    cfg = VehicleConfig.from_car_params(PARAMS).with_aero("none")
+    trim = np.array([900.0, 900.0, 1300.0])
+    truth_car = TruthFullCar(cfg, PlacedEffects.from_list([entry]), DT, trim)
+    road, change, road_vel = _drive(1500)
+    from_zero = trim_outputs(cfg, trim)
+    got = np.array([truth_car.step(road[k], change[k], road_vel[k]).suspension_compression_m.copy()
+                    for k in range(len(road) - 1)])
+    got += [from_zero[f"suspension_compression_m[{c}]"] for c in cfg.corner_names]
+
+    def travel(car: F4Equations) -> np.ndarray:
+        s = car.run(road, trim + change, x0=car.static_state(road[0], trim))
+        return s[1:, 3:7] - np.array([car.corner_heights(q) for q in s[1:, :car.nq]])
+    return got, travel(F4Equations(PARAMS, DT, **truth)), travel(F4Equations(PARAMS, DT))
+
+
 @pytest.mark.parametrize("stiffness_Nm_per_deg", [3000.0, 30000.0])
 def test_a_chassis_that_twists_against_the_equations_of_motion(stiffness_Nm_per_deg):
     """The plant's truth car with ``chassis_torsion`` against the test's own two-half car."""
     stiffness = stiffness_Nm_per_deg * 180.0 / np.pi
-    cfg = VehicleConfig.from_car_params(PARAMS).with_aero("none")
-    trim = np.array([900.0, 900.0, 1300.0])
-    placed = PlacedEffects.from_list([{"name": "chassis_torsion", "at": "chassis", "compliance_radpNm": 1 / stiffness}])
-    truth = TruthFullCar(cfg, placed, DT, trim)
-    eq, rigid = F4Equations(PARAMS, DT, torsion_Nmprad=stiffness), F4Equations(PARAMS, DT)
-    road, change, road_vel = _drive(1500)
-    ref = eq.run(road, trim + change, x0=eq.static_state(road[0], trim))
-    free = rigid.run(road, trim + change, x0=rigid.static_state(road[0], trim))
-    from_zero = trim_outputs(cfg, trim)
-    got = np.array([truth.step(road[k], change[k], road_vel[k]).suspension_compression_m.copy()
-                    for k in range(len(road) - 1)])
-    got += [from_zero[f"suspension_compression_m[{c}]"] for c in cfg.corner_names]
-    travel = lambda car, s: s[1:, 3:7] - np.array([car.corner_heights(q) for q in s[1:, :car.nq]])  # noqa: E731
-    want, without = travel(eq, ref), travel(rigid, free)
+    got, want, without = _against_the_equations(
+        {"name": "chassis_torsion", "at": "chassis", "compliance_radpNm": 1 / stiffness}, torsion_Nmprad=stiffness)
     effect = np.max(np.abs(want - without))
     assert effect > 2e-5                                           # the twist does move the wheels
     assert np.max(np.abs(got - want)) <= 0.01 * effect, (np.max(np.abs(got - want)), effect)
@@ -145,23 +152,11 @@ def test_a_chassis_that_twists_against_the_equations_of_motion(stiffness_Nm_per_
 def test_lash_in_the_rear_bar_against_the_equations_of_motion():
     """The plant's truth car with ``anti_roll_bar_lash`` at the rear axle (one held force across
     RL and RR) against the test's own car, whose bar carries nothing within the lash."""
-    cfg = VehicleConfig.from_car_params(PARAMS).with_aero("none")
-    trim = np.array([900.0, 900.0, 1300.0])
+    cfg = VehicleConfig.from_car_params(PARAMS)
     bar = next(k for left, right, k in cfg.anti_roll_bars if (left, right) == (2, 3))
-    placed = PlacedEffects.from_list([{"name": "anti_roll_bar_lash", "at": "rear", "lash_m": 0.001,
-                                       "bar_rate_Npm": bar}])
-    assert [ce.corners for ce in placed.on(cfg)[1]] == [("RL", "RR")]
-    truth = TruthFullCar(cfg, placed, DT, trim)
-    eq, rigid = F4Equations(PARAMS, DT, bar_lash=(1, 0.001)), F4Equations(PARAMS, DT)
-    road, change, road_vel = _drive(1500)
-    ref = eq.run(road, trim + change, x0=eq.static_state(road[0], trim))
-    free = rigid.run(road, trim + change, x0=rigid.static_state(road[0], trim))
-    from_zero = trim_outputs(cfg, trim)
-    got = np.array([truth.step(road[k], change[k], road_vel[k]).suspension_compression_m.copy()
-                    for k in range(len(road) - 1)])
-    got += [from_zero[f"suspension_compression_m[{c}]"] for c in cfg.corner_names]
-    travel = lambda car, s: s[1:, 3:7] - np.array([car.corner_heights(q) for q in s[1:, :car.nq]])  # noqa: E731
-    want, without = travel(eq, ref), travel(rigid, free)
+    entry = {"name": "anti_roll_bar_lash", "at": "rear", "lash_m": 0.001, "bar_rate_Npm": bar}
+    assert [ce.corners for ce in PlacedEffects.from_list([entry]).on(cfg)[1]] == [("RL", "RR")]
+    got, want, without = _against_the_equations(entry, bar_lash=(1, 0.001))
     effect = np.max(np.abs(want - without), axis=0)
     assert effect[2] > 2e-5 and effect[3] > 2e-5                  # the lash moves both rear wheels (60 um here)
     # The held force over a sub-step misplaces the bar's kinks: at the stiffness rule's sub-step
