@@ -1,11 +1,11 @@
 """Screening the effect library at every corner of the car against a 7-post record's residual.
 
 The whole car's first pass, as the one-corner ``screen``: each candidate (an effect of the
-library at one corner, or at an axle for an effect set per axle: ``Effect.per_axle``, the
-same parameters at both its corners, their responses summed) has its force regressors
-evaluated on the nominal car's signals at that corner, pushed through the car's linear part at that corner's force inputs
-(``physics.effects.corner_terms``: the same columns the effect would act through) and
-fitted to the noise-weighted residual of all channels at once by linear least squares
+library at one corner, or at an axle: the same parameters at both its corners for an effect
+set per axle, ``Effect.per_axle``, their responses summed; across it for ``across_axle``)
+has its force regressors evaluated on the nominal car's signals at that corner, pushed
+through the car's linear part at that corner's force inputs (``physics.effects.corner_terms``:
+the same columns the effect would act through) and fitted to the noise-weighted residual of all channels at once by linear least squares
 (nonlinear parameters on the effect's screening grid). Each candidate is scored by how much
 it lowers the weighted sum of squares on the held-out end of the record; the ranking says
 which effect, and where on the car, a refinement should fit first.
@@ -306,7 +306,7 @@ def screen_car(record: MeasuredRecord, config: VehicleConfig, *,
     (``residual``: the nominal car on this record, when the caller has it already)."""
     res = residual or CarResidual(record, config)
     rows = []
-    axles = [a for a, c in zip(config.axle_names, config.axle_corners) if len(c) == 2]
+    axles = list(config.paired_axles)
     barred = [a for a, c in zip(config.axle_names, config.axle_corners)
               if any((left, right) == tuple(c) and k > 0 for left, right, k in config.anti_roll_bars)]
     for name, effect in [*REGISTRY.items(), *AXLE_EFFECTS.items()]:

@@ -108,7 +108,7 @@ CAR_TERMS = {t.name: t for t in (
 def car_term_places(config: VehicleConfig, term: CarTerm) -> tuple[str, ...]:
     """Where the term can act on this car: its axles with two corners, or the body."""
     if term.on_axle:
-        return tuple(a for a, c in zip(config.axle_names, config.axle_corners) if len(c) == 2)
+        return config.paired_axles
     if term.place == "chassis":
         return ("chassis",) if config.n_body == 3 else ()
     return ("body",) if term.name == "body_mass_error" or config.n_body == 3 else ()

@@ -61,7 +61,8 @@ CAR_MAX_SUBSTEPS = 16
 @dataclass(frozen=True)
 class CarEffect:
     """One effect of the library at one corner of the car, with its parameters (validated);
-    ``at``: the axle it was placed at, when it sits there (``place_effect``: one per corner)."""
+    ``at``: the axle it was placed at, when it sits there (``place_effect``: one per corner, or
+    one across the axle with the right corner its ``partner``)."""
 
     effect: Effect
     corner: str
@@ -73,6 +74,11 @@ class CarEffect:
     def corners(self) -> tuple[str, ...]:
         """The corners whose forces it sets."""
         return (self.corner, self.partner) if self.partner else (self.corner,)
+
+    @property
+    def signed_corners(self) -> tuple[tuple[str, float], ...]:
+        """Each corner it sets with the sign of its force there (across an axle: the right opposite)."""
+        return tuple(zip(self.corners, (1.0, -1.0)))
 
     @classmethod
     def make(cls, name: str, corner: str, params: Mapping[str, float] | None = None) -> "CarEffect":
@@ -89,7 +95,7 @@ def place_effect(config: VehicleConfig, effect: Effect, where: str, params: Mapp
     """The effect at a corner, or at an axle: an effect set per axle (``Effect.per_axle``) with
     the same parameters at each of its corners, one ``CarEffect`` per corner; one across the
     axle (``Effect.across_axle``) as one ``CarEffect`` at its left corner, the right its partner."""
-    two = [a for a, c in zip(config.axle_names, config.axle_corners) if len(c) == 2]
+    two = config.paired_axles
     if where in config.corner_names and not effect.across_axle:
         return (CarEffect(effect, where, params),)
     if where in two and (effect.per_axle or effect.across_axle):
@@ -97,8 +103,8 @@ def place_effect(config: VehicleConfig, effect: Effect, where: str, params: Mapp
         if effect.across_axle:
             return (CarEffect(effect, left, params, at=where, partner=right),)
         return (CarEffect(effect, left, params, at=where), CarEffect(effect, right, params, at=where))
-    places = (f"axles {tuple(two)}" if effect.across_axle else
-              f"corners {config.corner_names}" + (f" or axles {tuple(two)}" if effect.per_axle else ""))
+    places = (f"axles {two}" if effect.across_axle else
+              f"corners {config.corner_names}" + (f" or axles {two}" if effect.per_axle else ""))
     raise ParameterError(f"effect {effect.name}[{where}]: the car {config.name!r} has {places}")
 
 
@@ -350,7 +356,7 @@ class CarEffectSimulator:
         plan = []
         for ce in self.nonlinear:
             slots = []
-            for corner, sign in zip(ce.corners, (1.0, -1.0)):   # across an axle: the right corner opposite
+            for corner, sign in ce.signed_corners:
                 base = cfg.corner_names.index(corner) * len(FORCE_FIELDS)
                 for field_name in ce.effect.acts_on:
                     col = base + FORCE_FIELDS.index(field_name)

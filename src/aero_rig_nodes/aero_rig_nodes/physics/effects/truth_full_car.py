@@ -55,7 +55,7 @@ class TruthFullCar:
         self._post = [(inputs.index(f"road_m[{ce.corner}]"), inputs.index(f"road_vel_mps[{ce.corner}]"))
                       for ce in self.nonlinear]
         # Each effect's force blocks: its corner's, and opposite at its partner's (across an axle).
-        self._base = [[(config.corner_names.index(c) * len(FORCE_FIELDS), sign) for c, sign in zip(ce.corners, (1.0, -1.0))]
+        self._base = [[(config.corner_names.index(c) * len(FORCE_FIELDS), sign) for c, sign in ce.signed_corners]
                       for ce in self.nonlinear]
         self._trim_u = np.zeros(self._nd)
         self._trim_u[nc:nc + nl] = np.asarray(trim_load_N, float).reshape(nl)

@@ -163,6 +163,11 @@ class VehicleConfig:
         return body_rows(self.axle_x_m, np.zeros_like(self.axle_x_m), self.n_body)
 
     @property
+    def paired_axles(self) -> tuple[str, ...]:
+        """The axles with a left and a right corner (where a bar, an axle's packers or a lash can sit)."""
+        return tuple(a for a, c in zip(self.axle_names, self.axle_corners) if len(c) == 2)
+
+    @property
     def axle_road_matrix(self) -> NDArray[np.float64]:
         """(n_axles, n_corners): the road under each axle as the mean of its posts."""
         out = np.zeros((len(self.axle_corners), self.n_corners))
