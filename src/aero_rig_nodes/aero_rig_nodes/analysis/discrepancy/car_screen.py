@@ -5,8 +5,9 @@ library at one corner, or at an axle: the same parameters at both its corners fo
 set per axle, ``Effect.per_axle``, their responses summed; across it for ``across_axle``)
 has its force regressors evaluated on the nominal car's signals at that corner, pushed
 through the car's linear part at that corner's force inputs (``physics.effects.corner_terms``:
-the same columns the effect would act through) and fitted to the noise-weighted residual of all channels at once by linear least squares
-(nonlinear parameters on the effect's screening grid). Each candidate is scored by how much
+the same columns the effect would act through) and fitted to the noise-weighted residual of
+all channels at once by linear least squares (nonlinear parameters on the effect's screening
+grid). Each candidate is scored by how much
 it lowers the weighted sum of squares on the held-out end of the record; the ranking says
 which effect, and where on the car, a refinement should fit first.
 
