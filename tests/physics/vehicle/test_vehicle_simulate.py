@@ -100,16 +100,17 @@ def test_tyre_cannot_pull(race: VehicleConfig) -> None:
 
 def test_held_force_scheme_converges(race: VehicleConfig) -> None:
     """A 30 mm, 40 ms half-sine bump under the front posts (wheel rates ~0.6 m/s, dampers far
-    beyond their knees): the held-force error falls as the sub-step (first order)."""
+    beyond their knees): the ramped forces' error falls faster than the sub-step's first power
+    (exponential Euler's halved with each halving; here 6.5 and 3.8 times at 1 -> 2 -> 4 sub-steps:
+    second order where the forces are smooth, the knees and the stop's contact the rest)."""
     dt, n = 1e-3, 400
     road = np.zeros((n, 4))
     road[20:60, :2] = 0.03 * np.sin(np.pi * np.arange(40) / 40)[:, None]
     auto = substeps_for(race, dt)
-    runs = {ns: simulate_nonlinear(race, road, dt, substeps=ns)[:, 4] for ns in (1, 2, 4, auto, 64)}  # unsprung FL
-    err = {ns: np.max(np.abs(runs[ns] - runs[64])) for ns in (1, 2, 4, auto)}
-    assert err[1] > err[2] > err[4]
-    assert err[1] / err[2] == pytest.approx(2.0, rel=0.35)
-    assert auto >= 2 and err[auto] < 0.01 * np.max(np.abs(runs[64]))   # the automatic choice: within 1 %
+    runs = {ns: simulate_nonlinear(race, road, dt, substeps=ns)[:, 4] for ns in (1, 2, 4, auto, 256)}  # unsprung FL
+    err = {ns: np.max(np.abs(runs[ns] - runs[256])) for ns in (1, 2, 4, auto)}
+    assert err[1] / err[2] > 3.0 and err[2] / err[4] > 3.0
+    assert auto >= 2 and err[auto] < 1e-3 * np.max(np.abs(runs[256]))   # the automatic choice: within 0.1 %
 
 
 def test_folded_held_forces_are_the_corner_force_functions(race: VehicleConfig) -> None:

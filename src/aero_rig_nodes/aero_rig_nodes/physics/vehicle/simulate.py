@@ -6,12 +6,16 @@
 * ``NonlinearCar``: ``DiscreteCar``'s interface (``step``, ``current``, ``output_vector``,
   ``config``) for a plant with the nonlinear corner forces of ``corner_forces`` (damper
   curves beyond their linearisation, bump stops, tyre lift-off, as switched on in
-  ``config.nonlinear``). Integrator as ``physics.effects.simulate``: the linear plant is
-  exact (ZOH) and the nonlinear forces, evaluated at the state at the start of each
-  sub-step, are held over it (exponential Euler; first order in the sub-step for the
-  nonlinear part only). Sub-steps per tick from the stiffest element: omega h <= 0.03
-  for the bump stop (and the tyre, for lift-off) on the wheel mass, c h / m_u <= 0.03 for
-  the damper's slope change (error under 1 % on a 30 mm, 40 ms bump at 1 kHz; tested).
+  ``config.nonlinear``). Integrator: the linear plant is exact, the nonlinear forces ramp
+  over each sub-step from their value at its start to their value at the end predicted
+  with them held (first-order hold, one predictor-corrector pass: second order in the
+  sub-step where a force is smooth; exponential Euler, ``physics.effects.simulate``'s
+  scheme, was first order and left 0.2-0.9 of a DAQ's noise on every channel of the F4
+  riding on its packers at its sub-steps). Sub-steps per tick from the stiffest element:
+  omega h <= 0.03 for the bump stop (and the tyre, for lift-off) on the wheel mass,
+  c h / m_u <= 0.03 for the damper's slope change (error under 1 % on a 30 mm, 40 ms bump
+  at 1 kHz; tested). The whole-car loop's car holds the same hinges the same way
+  (``physics.effects.own_parts``).
   ``loop.run_car_loop`` closes it with the loaders like the node graph; ``simulate_nonlinear``
   runs it alone (a Python loop: ~10^4-10^5 ticks/s, for minutes of data, not hours).
 """
@@ -169,8 +173,9 @@ class NonlinearCar:
 
     Folded sub-step: the held forces are ``HeldForces`` (hinges linear in the state and the
     tick's inputs), so with z = [x, u (road, loader, road velocity), hinges] a sub-step is
-    hinges = max(rows [x, u] - offset, 0), then x <- [Ad | Bd_u | Bd_held W] z: two products
-    and no per-corner array work.
+    hinges = max(rows [x, u] - offset, 0), x <- [Ad | Bd_u | Bd_held W] z (the forces held),
+    then the ramp to the end's hinges: x <- x + B1 W (max(rows_x x + rows_u u - offset, 0) -
+    hinges) (``discretise_exact``'s FOH B1): four products and no per-corner array work.
     """
 
     def __init__(self, config: VehicleConfig, dt_s: float, *, substeps: int | None = None) -> None:
@@ -182,6 +187,8 @@ class NonlinearCar:
         sysc = plant_lti(config, corner_forces=True)
         self._lin = DiscreteCar(config, self.dt_s)          # the linear twin (for its CarState layout)
         ad, bd, _ = discretise_exact(sysc.A, sysc.B, self.dt_s / self.substeps, "zoh")
+        _, _, b_ramp = discretise_exact(sysc.A, np.asarray(sysc.B)[:, 2 * config.n_corners + len(config.loader_names):],
+                                        self.dt_s / self.substeps, "foh")
         c, d = np.asarray(sysc.C, float), np.asarray(sysc.D, float)
         nc, nl = config.n_corners, len(config.loader_names)
         self._nc, self._nl = nc, nl
@@ -189,6 +196,9 @@ class NonlinearCar:
         self._held = held_forces(config)
         w = self._held.weight
         self._advance = np.ascontiguousarray(np.hstack([ad, bd[:, :nu], bd[:, nu:] @ w]))
+        self._ramp = np.ascontiguousarray(b_ramp @ w)
+        self._rows_x, self._rows_u = (np.ascontiguousarray(m) for m in (self._held.rows[:, :nx], self._held.rows[:, nx:]))
+        self._end = np.zeros(w.shape[1])
         self._output_rows = np.ascontiguousarray(np.hstack([c, d[:, :nu], d[:, nu:] @ w]))
         self._z = np.zeros(nx + nu + w.shape[1])            # [x, u, hinges]
         self._xu, self._x, self._u = self._z[:nx + nu], self._z[:nx], self._z[nx:nx + nu]
@@ -222,12 +232,20 @@ class NonlinearCar:
         u[:nc], u[nc:nc + nl] = road_m, loader_force_change_N
         u[nc + nl:] = 0.0 if road_vel_mps is None else road_vel_mps
         rows, offset, weight = self._held
+        rows_x, end, ramp = self._rows_x, self._end, self._ramp
+        drive = self._rows_u @ u - offset                   # the hinges' part from the tick's inputs
         for _ in range(self.substeps):
-            # The forces at the sub-step's start, held over it (exponential Euler).
-            np.dot(rows, self._xu, out=hinges)
-            hinges -= offset
+            # The forces at the sub-step's start, held over it to predict its end, then ramped
+            # to the end's (first-order hold, one predictor-corrector pass).
+            np.dot(rows_x, x, out=hinges)
+            hinges += drive
             np.maximum(hinges, 0.0, out=hinges)
             np.dot(self._advance, self._z, out=x_next)
+            np.dot(rows_x, x_next, out=end)
+            end += drive
+            np.maximum(end, 0.0, out=end)
+            end -= hinges
+            x_next += ramp @ end
             x[:] = x_next
         self.last_corner_forces_N = weight @ hinges
         self._write_outputs()
