@@ -22,7 +22,7 @@ from aero_rig_nodes.physics.vehicle import CarParams, VehicleConfig
 from support.f4_truth import CORNERS, channel_noise, f4_record
 
 PARAMS = CarParams.named("f4_single_seater")
-CONFIG = VehicleConfig.from_car_params(PARAMS)
+CONFIG = VehicleConfig.from_car_params(PARAMS).with_(nonlinear=())   # the linear car, as the written-out truth
 DT = 1.0 / 500.0
 
 

@@ -1,6 +1,7 @@
 """Scoreboard: the whole-car discrepancy loop on 7-post records of the F4 written out for the tests.
 
-    ./rig python tests/discrepancy/car_scoreboard.py [--only NAME[,NAME...]] [--seconds 4] [--json OUT] [--list]
+    ./rig python tests/discrepancy/car_scoreboard.py [--only NAME[,NAME...]] [--seconds 4] [--nonlinear]
+                                                      [--json OUT] [--list]
 
 Each record comes from ``tests/support/f4_truth.py`` (Newton's law per body and wheel, RK4,
 none of the project's car classes: 500 Hz, a random road on the four posts, swinging
@@ -12,7 +13,11 @@ markdown row per record: the truth, the verdict, what was named with its paramet
 the truth, whether that is right ("yes": the truth named at its place and nothing else;
 out-of-library truths: "unexplained residual" or nothing named; a term below the practical
 resolution, and a nominal car: nothing found; "WRONG" otherwise), and
-whether the truth's parameters lie inside the reported 99 % intervals.
+whether the truth's parameters lie inside the reported 99 % intervals. The car is the linear
+F4 (the car file without its ``nonlinear`` parts) in the truth and in the nominal; with
+``--nonlinear`` both have the file's own damper curves, bump stops and tyre lift-off (a
+nominal record then rides on its front packers), and a nominal's "negligible" counts as
+nothing found.
 Rows are printed as they finish (progress on stderr); the table is in docs/discrepancy.md.
 """
 from __future__ import annotations
@@ -49,6 +54,7 @@ class Case:
     truth: dict = field(default_factory=dict)                  # f4_record keywords
     expected: dict | str = field(default_factory=dict)         # label -> {param: value}, {} nominal, or OUTSIDE
     misread: Callable[[np.ndarray, dict], None] | None = None  # a sensor's fault on the channels
+    as_filed: tuple | None = None       # (truth_text, truth, expected) on the car with its own parts instead
 
 
 def _gain(channel: str, gain: float):
@@ -82,8 +88,12 @@ CATALOGUE = (
          {"spring_error[RR]": {"delta_Npm": -5000.0}}),
     Case("damper_rl", "damper +600 N s/m at RL (at the wheel)", {"damper_rate_change": (2, 600.0)},
          {"damper_error[RL]": {"delta_Nspm": 600.0}}),
+    # On the car with its own curves (1.03 kN s/m above its knee in bump at RL) 1.5 kN s/m less would be a negative
+    # slope: there the change is 500 N s/m above 0.1 m/s.
     Case("damper_knee_rl", "RL damper 1.5 kN s/m softer above 0.05 m/s (digressive)", {"damper_knee": (2, 0.05, 1500.0)},
-         {"damper_knee[RL]": {"slope_reduction_Nspm": 1500.0, "knee_mps": 0.05}}),
+         {"damper_knee[RL]": {"slope_reduction_Nspm": 1500.0, "knee_mps": 0.05}},
+         as_filed=("RL damper 500 N s/m softer above 0.1 m/s", {"damper_knee": (2, 0.1, 500.0)},
+                   {"damper_knee[RL]": {"knee_mps": 0.1, "slope_reduction_Nspm": 500.0}})),
     Case("tyre_fl", "tyre +30 kN/m at FL", {"tire_rate_change": (0, 30000.0)},
          {"tire_stiffness_error[FL]": {"delta_Npm": 30000.0}}),
     Case("unsprung_fr", "wheel +3 kg at FR", {"unsprung_mass_change": (1, 3.0)},
@@ -115,14 +125,15 @@ CATALOGUE = (
 )
 
 
-def verdict_row(case: Case, finding, seconds: float) -> dict:
+def verdict_row(case: Case, finding, seconds: float, nothing: tuple[str, ...] = ("no significant effect",)) -> dict:
+    """The row; ``nothing``: the verdicts that count as nothing found on a nominal record."""
     found = {e.label: dict(e.params) for e in finding.effects}
     if case.expected == OUTSIDE:
         right = "yes" if not found else "WRONG"
     elif case.expected == NEGLIGIBLE:
         right = "yes" if not found and finding.status in ("negligible effect", "no significant effect") else "WRONG"
     elif not case.expected:
-        right = "yes" if finding.status == "no significant effect" else "WRONG"
+        right = "yes" if finding.status in nothing else "WRONG"
     else:
         right = "yes" if set(found) == set(case.expected) else "WRONG"
     parts, inside = [f"negligible: {e.label}" for e in finding.negligible], []
@@ -143,18 +154,26 @@ def verdict_row(case: Case, finding, seconds: float) -> dict:
 
 
 def run_case(case: Case, params: CarParams, config: VehicleConfig, seconds: float) -> dict:
-    t, channels = f4_record(params, seconds=seconds, **case.truth)
+    """One record of the car ``config`` (its own nonlinear parts in the truth when it has them)."""
+    nonlinear = bool(config.nonlinear)
+    if nonlinear and case.as_filed:
+        text, truth, expected = case.as_filed
+        case = Case(case.name, text, truth, expected, case.misread)
+    t, channels = f4_record(params, seconds=seconds, own_nonlinear=nonlinear, **case.truth)
     if case.misread is not None:
         case.misread(t, channels)
     t0 = time.perf_counter()
     finding = find_car_effect(validate_car(t, channels, case.name), config)
-    return verdict_row(case, finding, time.perf_counter() - t0)
+    nothing = ("no significant effect", "negligible effect") if nonlinear else ("no significant effect",)
+    return verdict_row(case, finding, time.perf_counter() - t0, nothing)
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="car_scoreboard", description=__doc__.split("\n\n")[0])
     p.add_argument("--only", help="comma-separated record names")
     p.add_argument("--seconds", type=float, default=4.0, help="record length (the tests' 4 s)")
+    p.add_argument("--nonlinear", action="store_true",
+                   help="the car with its file's own damper curves, bump stops and lift-off, truth and nominal")
     p.add_argument("--json", help="write the rows here")
     p.add_argument("--list", action="store_true")
     args = p.parse_args(argv)
@@ -168,6 +187,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     params = CarParams.named("f4_single_seater")
     config = VehicleConfig.from_car_params(params)
+    config = config if args.nonlinear else config.with_(nonlinear=())
     print("| record | truth | verdict | named (vs truth) | right | truth in 99 % interval | loop s |\n"
           "|---|---|---|---|---|---|---:|", flush=True)
     rows = []

@@ -1,5 +1,7 @@
 """``discrepancy RECORD.csv --car car.yaml``: a 7-post record through the whole-car pass, as an
-engineer runs it (in process: the command's ``main``), and what it refuses."""
+engineer runs it (in process: the command's ``main``), and what it refuses. The records are of
+the linear F4 (``--linear``: the car file's own nonlinear parts left out, in the truth and the
+model) but one, of the car with its parts, through the file as it is."""
 from __future__ import annotations
 
 import json
@@ -22,15 +24,36 @@ def test_a_seven_post_csv_gives_the_effect_its_corner_and_each_channel_before_an
     path = tmp_path / "seven_post.csv"
     write_car_csv(validate_car(t, channels, "lab"), path)
     out_json = tmp_path / "out.json"
-    assert main([str(path), "--car", str(CAR), "--json", str(out_json), "--quiet"]) == 0
+    assert main([str(path), "--car", str(CAR), "--linear", "--json", str(out_json), "--quiet"]) == 0
     text = capsys.readouterr().out
     assert text.startswith("**effect found**: spring_error at RR (delta_Npm = -")
+    assert "- the nominal: f4_single_seater, its linear car" in text
     data = json.loads(out_json.read_text())
     assert data["effect"]["where"] == "RR" and data["effect"]["params"]["delta_Npm"] == pytest.approx(-5000, rel=0.03)
     rows = {r["channel"]: r for r in data["channels"]}
     assert len(rows) == 18 and "| damper_rr_m | m |" in text
     for r in rows.values():                       # after: at the noise on every channel, and below before
         assert r["after_rms"] < 1.3 * r["noise"] and r["after_rms"] < r["before_rms"], r
+
+
+def test_the_car_file_as_it_is_brings_its_own_nonlinear_parts(tmp_path, capsys):
+    """A record of the F4 with its damper curves, bump stops and lift-off (a softer RR spring)
+    through the file as it is: the spring, and the report names the parts in the nominal; the
+    same record against the linear car (``--linear``) is not found clean: the parts are evidence."""
+    t, channels = f4_record(CarParams.from_yaml(CAR), seconds=4.0, own_nonlinear=True, wheel_rate_change=(3, -5000.0))
+    path = tmp_path / "seven_post.csv"
+    write_car_csv(validate_car(t, channels, "lab"), path)
+    out = tmp_path / "out.json"
+    assert main([str(path), "--car", str(CAR), "--json", str(out), "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("**effect found**: spring_error at RR (delta_Npm = -"), text[:200]
+    assert "- the nominal: f4_single_seater with its own damper_curves, bump_stops, tire_lift_off" in text
+    report = json.loads(out.read_text())
+    assert report["effect"]["params"]["delta_Npm"] == pytest.approx(-5000, rel=0.02)
+    assert report["model"] == {"car": "f4_single_seater", "linear": False,
+                               "nonlinear_parts": ["damper_curves", "bump_stops", "tire_lift_off"]}
+    assert main([str(path), "--car", str(CAR), "--linear", "--json", str(out), "--quiet"]) == 0
+    assert json.loads(out.read_text())["status"] != "effect found"
 
 
 @pytest.mark.parametrize("extra, says", [(["--params-out", "x.yaml"], "--params-out: not options of the whole-car pass"),
@@ -59,10 +82,11 @@ def test_a_channel_whose_zero_is_unknown_gets_its_offset_fitted_and_no_verdict_f
     path = tmp_path / "fr_pot.csv"
     write_car_csv(validate_car(t, channels, "fr pot"), path)
     out = tmp_path / "out.json"
-    assert main([str(path), "--car", str(CAR), "--json", str(out), "--quiet"]) == 0
+    assert main([str(path), "--car", str(CAR), "--linear", "--json", str(out), "--quiet"]) == 0
     plain = json.loads(out.read_text())                     # the offset spoils the record for the spring
     assert [(e["name"], e["where"]) for e in plain["effects"]] != [("spring_error", "FR")], plain["status"]
-    assert main([str(path), "--car", str(CAR), "--zero-unknown", "damper_fr_m", "--json", str(out), "--quiet"]) == 0
+    assert main([str(path), "--car", str(CAR), "--linear", "--zero-unknown", "damper_fr_m", "--json", str(out),
+                 "--quiet"]) == 0
     report = json.loads(out.read_text())
     assert [(e["name"], e["where"]) for e in report["effects"]] == [("spring_error", "FR")]
     assert report["effects"][0]["params"]["delta_Npm"] == pytest.approx(4000.0, rel=0.02)

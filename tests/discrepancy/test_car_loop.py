@@ -29,7 +29,7 @@ from support.f4_truth import f4_record
 # One worker for the module: its findings are cached (``finding``) and shared between tests.
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(300), pytest.mark.xdist_group("car_loop")]
 PARAMS = CarParams.named("f4_single_seater")
-CONFIG = VehicleConfig.from_car_params(PARAMS)
+CONFIG = VehicleConfig.from_car_params(PARAMS).with_(nonlinear=())   # the linear car, as the written-out truth
 SECONDS = 4.0   # 2,000 samples at 500 Hz: the verdicts below are the same as on 6 s (run here)
 
 
@@ -225,3 +225,34 @@ def test_a_chassis_that_twists_between_its_axles_is_the_chassis_torsion_it_has(s
     assert quiet.best.label == "chassis_torsion[chassis]"
     assert quiet.best.params["compliance_radpNm"] == pytest.approx(truth, rel=1e-3)
     assert quiet.best.j_hold < 1.01 * finding(load_cell_noise_N=1e-3).j0_hold
+
+
+# ---- the car with its own nonlinear parts (the car file as it is) ----------------------------
+CONFIG_AS_FILED = VehicleConfig.from_car_params(PARAMS)     # damper curves, bump stops, tyre lift-off
+
+
+@functools.lru_cache(maxsize=None)
+def finding_as_filed(**truth):
+    """The first pass on a record of the F4 with its own nonlinear parts, against the car file as it is."""
+    t, channels = f4_record(PARAMS, seconds=SECONDS, own_nonlinear=True, **truth)
+    return find_car_effect(validate_car(t, channels, f"f4 truth as filed {truth}"), CONFIG_AS_FILED)
+
+
+@pytest.mark.parametrize("seed", [7, 8, 9])
+def test_a_nominal_record_of_the_car_on_its_packers_is_nothing_found(seed):
+    """These records ride on the front packers (the loaders push 650 N over the trim downforce),
+    where 3 N of load-cell noise, driving the model, moves the stops' contacts: the floor, the
+    noise's rectified part and the spread of its response are simulated (``car_noise``), and
+    nothing is found (seeds 7 and 9: a pitch-inertia error held, 0.16 % of it: negligible)."""
+    f = finding_as_filed(seed=seed)
+    assert f.status in ("no significant effect", "negligible effect"), (f.status, [e.label for e in f.effects])
+    assert f.best is None and not f.effects
+
+
+def test_a_damper_change_on_the_car_with_its_own_curves_is_found_at_its_corner():
+    """600 N s/m more on every slope of the RL damper's curve (at the wheel): a damper error at
+    RL, within 3 %, the truth inside its interval."""
+    f = finding_as_filed(damper_rate_change=(2, 600.0))
+    assert f.status == "effect found" and f.best.label == "damper_error[RL]", (f.status, f.screened[:3])
+    assert f.best.params["delta_Nspm"] == pytest.approx(600.0, rel=0.03)
+    assert within(f.best, "delta_Nspm", 600.0)

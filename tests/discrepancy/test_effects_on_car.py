@@ -64,7 +64,7 @@ def test_the_quarter_car_configuration_is_the_one_corner_simulator(name, params)
 
 def test_a_bump_stop_at_one_corner_of_the_f4_against_its_equations_of_motion():
     params = CarParams.named("f4_single_seater")
-    cfg = VehicleConfig.from_car_params(params)
+    cfg = VehicleConfig.from_car_params(params).with_(nonlinear=())   # the linear car, as the truth
     assert cfg.corner_names[0] == "FL"
     n = 1000
     t = np.arange(n) * DT
@@ -94,7 +94,7 @@ def test_a_bump_stop_at_one_corner_of_the_f4_against_its_equations_of_motion():
 
 
 def test_a_bad_placement_or_input_is_refused_with_its_name():
-    cfg = VehicleConfig.from_car_params(CarParams.named("f4_single_seater"))
+    cfg = VehicleConfig.from_car_params(CarParams.named("f4_single_seater")).with_(nonlinear=())
     with pytest.raises(ParameterError, match="'front'"):
         CarEffectSimulator(cfg, [CarEffect.make("bump_stop", "front", {"stiffness_Npm": 1e4})], DT)
     with pytest.raises(ParameterError, match="aero"):
@@ -113,7 +113,7 @@ def test_a_bad_placement_or_input_is_refused_with_its_name():
 def test_variants_stepped_together_are_each_what_a_run_alone_gives():
     """The batched finite differences of a fit: each variant equals its own run (the batch
     kernel rounds some functions differently on arrays: 1e-12 of the effect's size)."""
-    cfg = VehicleConfig.from_car_params(CarParams.named("f4_single_seater"))
+    cfg = VehicleConfig.from_car_params(CarParams.named("f4_single_seater")).with_(nonlinear=())
     road = np.zeros((800, 4))
     road[:, 3] = _road(800)
     variants = [{"gap_m": 0.004, "stiffness_Npm": 80000.0}, {"gap_m": 0.0045, "stiffness_Npm": 80000.0},
@@ -133,7 +133,7 @@ def test_a_car_term_is_the_car_changed_and_a_bad_one_is_refused_by_name():
     from aero_rig_nodes.physics.effects.car_terms import apply_car_term
     from aero_rig_nodes.physics.vehicle.mechanics import mass_matrix, stiffness_matrix
 
-    cfg = VehicleConfig.from_car_params(CarParams.named("f4_single_seater"))
+    cfg = VehicleConfig.from_car_params(CarParams.named("f4_single_seater")).with_(nonlinear=())
     stiffer = apply_car_term(cfg, "anti_roll_bar_error", "rear", 5000.0)
     dk = stiffness_matrix(stiffer) - stiffness_matrix(cfg)
     d = np.zeros(cfg.n_dof)                       # wheel-travel difference RL - RR

@@ -49,7 +49,7 @@ def test_a_hidden_bump_stop_is_found_at_its_corner_and_the_rerun_on_the_fix_matc
     from aero_rig_nodes.cli.discrepancy import main as discrepancy   # the command, in this process
 
     assert discrepancy([str(out / "record.csv"), "--car", str(_packaged_car()), "--outputs-at", "previous",
-                        "--json", str(tmp_path / "again.json"), "--quiet"]) == 0
+                        "--linear", "--json", str(tmp_path / "again.json"), "--quiet"]) == 0
     assert json.loads((tmp_path / "again.json").read_text())["effects"] == report["effects"]
 
 

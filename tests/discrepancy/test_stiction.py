@@ -65,7 +65,7 @@ def test_transitions_are_resolved_to_sub_steps_and_the_whole_car_refuses_it():
 
     effects = EffectSet.from_dict({"guide_stiction": {"sprung_friction_N": 20.0}})
     assert EffectSimulator(RigParams.paper(), effects, DT).substeps == round(DT / STICK_STEP_S)
-    config = VehicleConfig.from_car_params(CarParams.named("f4_single_seater"))
+    config = VehicleConfig.from_car_params(CarParams.named("f4_single_seater")).with_(nonlinear=())
     sticky = CarEffect(get_effect("damper_stiction"), "RL", {"friction_force_N": 30.0, "breakaway_ratio": 1.0})
     with pytest.raises(ParameterError, match="damper_stiction: stick-slip friction runs in the .*not in the whole car"):
         CarEffectSimulator(config, [sticky], DT)

@@ -27,7 +27,7 @@ class F4Equations:
                  tire_rate_change: tuple[int, float] = (0, 0.0), unsprung_mass_change: tuple[int, float] = (0, 0.0),
                  torsion_Nmprad: float | None = None, cg_shift_m: float = 0.0,
                  damper_knee: tuple[int, float, float] = (0, 1.0, 0.0),
-                 bar_lash: tuple[int, float] = (0, 0.0)) -> None:
+                 bar_lash: tuple[int, float] = (0, 0.0), own_nonlinear: bool = False) -> None:
         """``bump``: (corner, gap m, rate N/m) of a bump stop (corner a tuple: the same stop at each); ``wheel_rate_change``: (corner, N/m)
         added to that corner's wheel rate (a spring the nominal does not know); ``bar_rate_change``:
         (axle 0 front / 1 rear, N/m of wheel-travel difference) added to that bar; ``mass_change_kg``
@@ -41,7 +41,8 @@ class F4Equations:
         sits that far ahead of the file's (every x from it that much less, inertias about it the same).
         ``damper_knee``: (corner, knee m/s, slope drop N s/m): that damper's slope lower above the knee.
         ``bar_lash``: (axle 0 front / 1 rear, lash m): that bar carries nothing while the wheel-travel
-        difference is within +-lash, its rate beyond it."""
+        difference is within +-lash, its rate beyond it. ``own_nonlinear``: the car file's own damper
+        curves, bump stops and tyre lift-off (``_own_parts``), whatever its ``nonlinear`` switches say."""
         ch, fa, ra = p.chassis, p.front_axle, p.rear_axle
         a, b = ch.cg_to_front_axle_m, ch.cg_to_rear_axle_m
         axles = [fa, fa, ra, ra]
@@ -67,6 +68,8 @@ class F4Equations:
         self.bar[axle] = (self.bar[axle][0], self.bar[axle][1], self.bar[axle][2] + dk_bar)
         self.m += mass_change_kg
         self.c[damper_rate_change[0]] += damper_rate_change[1]
+        self.damper_change = np.zeros(4)                # on the curves too (``own_nonlinear``)
+        self.damper_change[damper_rate_change[0]] += damper_rate_change[1]
         self.kt[tire_rate_change[0]] += tire_rate_change[1]
         self.mu[unsprung_mass_change[0]] += unsprung_mass_change[1]
         self.knee = damper_knee
@@ -74,6 +77,45 @@ class F4Equations:
         self.torsion = torsion_Nmprad
         self.nq = 7 if torsion_Nmprad is None else 8     # z, theta, phi (front), 4 wheels [, phi rear]
         self.front_share = b / (a + b)
+        self.own = self._own_parts(p, axles) if own_nonlinear else None
+
+    def _own_parts(self, p: CarParams, axles):
+        """The file's damper curves at the wheel (slopes MR^2, knees 1/MR: bump low, bump high,
+        bump knee, rebound low, high, knee), bump stops and lift-off, in this car's zero.
+
+        A stop's gap is from trim (gravity and the map's downforce at the trim ride heights, read
+        from the table's grid point, on the axle lines): loads on the axle lines go straight into
+        that axle's springs, so trim compresses a corner by half its axle's downforce over its
+        wheel rate. The static tyre load under gravity alone, for the lift-off: the CG on the
+        centreline, each corner carries half its axle's share of the body (b / L front) and its wheel."""
+        mr = np.array([ax.motion_ratio for ax in axles])
+        d = [ax.damper for ax in axles]
+        curve = np.array([[x.bump_low_speed_Nspm, x.bump_high_speed_Nspm, x.bump_knee_mps,
+                           x.rebound_low_speed_Nspm, x.rebound_high_speed_Nspm, x.rebound_knee_mps] for x in d])
+        curve[:, [0, 1, 3, 4]] *= (mr ** 2)[:, None]
+        curve[:, [2, 5]] /= mr[:, None]
+        aero, table = p.aero, p.aero.map
+        i = list(table.front_ride_height_m).index(aero.trim_front_ride_height_m)
+        j = list(table.rear_ride_height_m).index(aero.trim_rear_ride_height_m)
+        scale = (aero.air_density_kgpm3 / table.reference_density_kgpm3) * (aero.air_speed_mps / table.reference_speed_mps) ** 2
+        n_rear = len(table.rear_ride_height_m)
+        down = scale * np.array([table.front_downforce_N[i * n_rear + j], table.rear_downforce_N[i * n_rear + j]])
+        gap = np.array([ax.bump_stop_gap_m for ax in axles]) + np.repeat(down, 2) / (2.0 * self.k)
+        rate = np.array([ax.bump_stop_rate_Npm for ax in axles])
+        g = 9.80665
+        share = np.repeat([self.axle_x[1] * -1.0, self.axle_x[0]], 2) / (self.axle_x[0] - self.axle_x[1])
+        static_tyre = 0.5 * share * self.m * g + self.mu * g
+        return curve, gap, rate, static_tyre
+
+    def damper_force(self, sv):
+        """The linearised dampers, or the file's curves (``own_nonlinear``; a damper rate change
+        added to every slope) [N, resisting compression]."""
+        if self.own is None:
+            return self.c * sv
+        b_lo, b_hi, b_knee, r_lo, r_hi, r_knee = self.own[0].T
+        bump = np.where(sv <= b_knee, b_lo * sv, b_lo * b_knee + b_hi * (sv - b_knee))
+        reb = np.where(-sv <= r_knee, r_lo * -sv, r_lo * r_knee + r_hi * (-sv - r_knee))
+        return np.where(sv >= 0.0, bump, -reb) + self.damper_change * sv
 
     def heights(self, body, x, y):
         return body[0] - x * body[1] + y * body[2]
@@ -89,7 +131,10 @@ class F4Equations:
         """Up on the body, down on the wheel, per corner [N]; and the compressions."""
         s = q[3:7] - self.corner_heights(q)
         sv = v[3:7] - self.corner_heights(v)
-        f = self.k * s + self.c * sv
+        f = self.k * s + self.damper_force(sv)
+        if self.own is not None:
+            _, gap, rate, _ = self.own
+            f = f + rate * np.maximum(s - gap, 0.0)
         for axle, (left, right, kb) in enumerate(self.bar):
             d = s[left] - s[right]
             if axle == self.lash[0]:
@@ -104,7 +149,13 @@ class F4Equations:
         return f, s
 
     def tyre_force(self, state, road, road_vel):
-        return self.kt * (road - state[3:7]) + self.ct * (road_vel - state[self.nq + 3:self.nq + 7])
+        """Up on the wheel, the change from the zero; with ``own_nonlinear`` the tyre cannot pull
+        (its whole load, static under gravity plus the change, at least zero)."""
+        f = self.kt * (road - state[3:7]) + self.ct * (road_vel - state[self.nq + 3:self.nq + 7])
+        if self.own is not None:
+            static = self.own[3]
+            f = np.maximum(f + static, 0.0) - static
+        return f
 
     def rates(self, state, road, road_vel, loads):
         nq = self.nq
@@ -165,10 +216,10 @@ class F4Equations:
         acc = np.array([self.rates(x, r, rv, ld)[nq:] for x, r, rv, ld in zip(states, road, road_vel, loads)])
         body_q = np.array([self.corner_heights(q) for q in states[:, :nq]])
         body_a = np.array([self.corner_heights(a) for a in acc])
+        tyre = np.array([self.tyre_force(x, r, rv) for x, r, rv in zip(states, road, road_vel)])
         for i, c in enumerate(CORNERS):
             out[f"damper_{c}_m"] = states[:, 3 + i] - body_q[:, i]
-            out[f"tire_load_{c}_N"] = self.kt[i] * (road[:, i] - states[:, 3 + i]) + self.ct[i] * (
-                road_vel[:, i] - states[:, nq + 3 + i])
+            out[f"tire_load_{c}_N"] = tyre[:, i]
             out[f"hub_acc_{c}_mps2"] = acc[:, 3 + i]
             out[f"body_acc_{c}_mps2"] = body_a[:, i]
         for j, axle in enumerate(("front", "rear")):

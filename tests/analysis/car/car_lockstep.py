@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aero_rig_nodes.physics.vehicle import CarParams, DiscreteCar, LoaderModel, VehicleConfig
+from aero_rig_nodes.physics.vehicle import CarParams, DiscreteCar, LoaderModel, NonlinearCar, VehicleConfig
 from aero_rig_nodes.physics.vehicle.geometry import BODY_ACC, BODY_DOF, BODY_VEL
 from aero_rig_nodes.physics.vehicle.loader import LoaderLoad
 from aero_rig_nodes.physics.vehicle.statespace import output_labels
@@ -72,10 +72,11 @@ class Run:
 
 def lockstep_run(config: VehicleConfig, road_m: np.ndarray, dt_s: float, *, road_vel_mps: np.ndarray | None = None,
                  aero_model: str = "transient", speed_mps: np.ndarray | None = None,
-                 hold_from: int | None = None) -> Run:
+                 hold_from: int | None = None, nonlinear: bool = False) -> Run:
     """Step the plant and the three loaders (none for ``aero_model`` none) as the lockstep graph does.
 
-    The car is ``config.with_aero(aero_model)``, as every node builds it (nodes/vehicle_params.py).
+    The car is ``config.with_aero(aero_model)``, as every node builds it (nodes/vehicle_params.py);
+    ``nonlinear``: the plant steps ``NonlinearCar`` (its file's own parts), as ``nonlinear:=true``.
     The tick loop keeps the streaming objects' values (the car's outputs, the loaders' parts);
     the topics' arrays are filled from them column by column afterwards.
     """
@@ -83,7 +84,7 @@ def lockstep_run(config: VehicleConfig, road_m: np.ndarray, dt_s: float, *, road
     n = road.shape[0]
     rvel = np.zeros_like(road) if road_vel_mps is None else np.asarray(road_vel_mps, float)
     rig_config = config.with_aero(aero_model)
-    plant = DiscreteCar(rig_config, dt_s)
+    plant = NonlinearCar(rig_config, dt_s) if nonlinear else DiscreteCar(rig_config, dt_s)
     models = [LoaderModel(j, rig_config, dt_s) for j in range(3)] if aero_model != "none" else []
     speed = np.full(n + 1, config.air_speed_mps) if speed_mps is None else np.asarray(speed_mps, float)
     car = np.empty((n + 1, plant.output_vector.size + 4))       # the car at t_k, then its total tyre loads
@@ -198,7 +199,8 @@ def write_car_bag(path, run: Run, *, params: CarParams | None = None, summary: s
             counts = {t: len(a) - (1 if drop and drop[0] == t else 0) for t, a in run.arrays.items()}
             summary = decide(RunSummary(run_id=0, rig="seven_post", ticks_planned=n, ticks_completed=n,
                                         test=f"7-post rig, aero {run.aero_model}, lockstep, {1 / run.dt_s:g} Hz: sweep",
-                                        recorded=counts)).to_json()
+                                        recorded=counts,
+                                        models={"/car_plant": {"nonlinear": False}})).to_json()   # DiscreteCar
         if summary is not None:
             bag.set_custom_data(SUMMARY_KEY, summary)
         if params is not None:

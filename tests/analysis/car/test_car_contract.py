@@ -6,7 +6,9 @@ against the whole car driven by the converted posts and loader forces (``predict
 whole-car loop's model, its outputs taken as the plant's left limits):
 
 * without aero (no loaders, no wings): every channel to rounding (1e-9 of its RMS): the zero,
-  the sampling and the posts' velocities converted exactly;
+  the sampling and the posts' velocities converted exactly; on a plant stepping the car's own
+  damper curves, bump stops and lift-off too (``nonlinear:=true``: the loop's car holds the
+  same hinges from the zero the same way);
 * with transient aero: every channel within 3e-4 of its RMS (the wings' apparent mass acts
   in the loaders' total force, held over each tick, instead of at every instant);
 * with DAQ noise added, the whole-car pass calls the nominal rig bag no significant effect.
@@ -32,21 +34,25 @@ DT = 2e-3
 
 
 @functools.lru_cache(maxsize=None)
-def converted(aero: str):
+def converted(aero: str, nonlinear: bool = False):
+    """The lockstep bag in the contract and the car the loop models it with: the linear plant,
+    or (``nonlinear``) the plant stepping the file's own damper curves, bump stops and lift-off."""
     _, config = config_of("f4_single_seater")
     rng = np.random.default_rng(3)
     n = 3000
     sos = signal.butter(4, [0.5, 20.0], btype="bandpass", fs=1 / DT, output="sos")
     road = signal.sosfiltfilt(sos, rng.normal(size=(n, 4)), axis=0)
     road *= 0.002 / road.std(axis=0) * np.clip(np.arange(n) * DT / 0.5, 0, 1)[:, None]
-    run = lockstep_run(config, road, DT, road_vel_mps=np.gradient(road, DT, axis=0), aero_model=aero)
-    car = config.with_aero(aero)
+    run = lockstep_run(config, road, DT, road_vel_mps=np.gradient(road, DT, axis=0), aero_model=aero,
+                       nonlinear=nonlinear)
+    car = config.with_aero(aero) if nonlinear else config.with_aero(aero).with_(nonlinear=())
     return contract_from_car_record(record_of(run), car), car
 
 
-@pytest.mark.parametrize("aero, tolerance", [("none", 1e-9), ("transient", 3e-4)])
-def test_the_converted_bag_is_the_rigs_car_on_every_channel(aero, tolerance):
-    rec, car = converted(aero)
+@pytest.mark.parametrize("aero, tolerance, nonlinear", [("none", 1e-9, False), ("transient", 3e-4, False),
+                                                        ("none", 1e-9, True), ("transient", 3e-4, True)])
+def test_the_converted_bag_is_the_rigs_car_on_every_channel(aero, tolerance, nonlinear):
+    rec, car = converted(aero, nonlinear)
     assert rec.meta["outputs_at"] == "previous"
     assert rec.has("loader_fl_N") == (aero != "none") and rec.has("post_vel_fl_mps")
     rows = channel_residuals(rec, predict_car(rec, car))

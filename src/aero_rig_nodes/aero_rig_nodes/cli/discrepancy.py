@@ -5,7 +5,7 @@
     discrepancy FRF.csv --frequency [--json out.json]       # frequency_hz, magnitude_db, phase_deg[, group]
     discrepancy paper-cfd --frequency                         # the paper's CFD points against Theodorsen
     discrepancy --write-example example.csv                   # the docs' worked-example record
-    discrepancy SEVEN_POST.csv|BAG_DIR --car car.yaml [--json out.json] [--text out.md]   # the whole car
+    discrepancy SEVEN_POST.csv|BAG_DIR --car car.yaml [--linear] [--json out.json] [--text out.md]   # the whole car
 
 RECORD is a CSV following the measured-data contract (``analysis.measured``) or a
 rosbag2 folder recorded by the rig (``/corner_state`` and, with aero, ``/aero_load``),
@@ -20,6 +20,9 @@ With ``--car`` (a car params file, ``config/f4_single_seater.yaml`` format) the 
 7-post CSV (``analysis.measured_car``) or a 7-post rig bag (converted to that contract,
 ``analysis.car.contract``): the effect the car lacks and the corner it sits at
 (``analysis.discrepancy.car_refine``), and every channel's held-out residual before and after.
+The nominal car has the nonlinear parts its file switches on (``nonlinear``: damper curves,
+bump stops, tyre lift-off) or, with ``--linear``, none; a rig bag's is the car its plant ran
+(the bag's ``nonlinear`` parameter: false, the linear car whatever the file says).
 ``--nominal`` is a rig params file (plain or ROS 2; an ``effects`` section is the
 nominal's own effects); default: the paper's parameters. The summary goes to stdout,
 progress to stderr on a terminal (``cli.progress``: ``--quiet`` none, ``--verbose`` in a
@@ -48,6 +51,8 @@ def _parser() -> argparse.ArgumentParser:
                    "and exit: 40 s at 1 kHz, a car with a bump stop and ground effect the nominal lacks, noise")
     p.add_argument("--nominal", help="nominal params YAML (default: the paper's)")
     p.add_argument("--car", metavar="YAML", help="the input is a 7-post record and this the nominal car's params file")
+    p.add_argument("--linear", action="store_true",
+                   help="with --car: the nominal without the nonlinear parts its file switches on (the linear car)")
     p.add_argument("--json", dest="json_out", help="write the JSON report here")
     p.add_argument("--params-out", help="write the corrected model as a ROS 2 params YAML")
     p.add_argument("--text", help="write the markdown summary here too")
@@ -117,8 +122,9 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.car:
         return _run_car(args)
-    if args.outputs_at:
-        raise ValueError("--outputs-at: an option of the whole-car pass (--car)")
+    for flag, on in (("--outputs-at", args.outputs_at), ("--linear", args.linear)):
+        if on:
+            raise ValueError(f"{flag}: an option of the whole-car pass (--car)")
     rig, base = (load_model(args.nominal) if args.nominal else (RigParams.paper(), None))
     progress = Progress.from_args("discrepancy", args)
 
@@ -189,16 +195,17 @@ def _run_car(args: argparse.Namespace) -> int:
         raise ValueError("give a 7-post record (CSV) with --car")
     progress = Progress.from_args("discrepancy", args)
     params = CarParams.from_yaml(args.car)
-    config = VehicleConfig.from_car_params(params)
+    config = VehicleConfig.from_car_params(params, Path(args.car).stem)
     path = Path(args.input)
     if path.is_dir():       # a 7-post rig bag: its record in the contract (analysis.car.contract)
-        from aero_rig_nodes.analysis.car.contract import contract_from_car_record
+        from aero_rig_nodes.analysis.car.contract import contract_from_car_record, plant_car
         from aero_rig_nodes.records import load_car_input
 
         bag = load_car_input(path, params, allow_failed=args.allow_failed)
-        if bag.meta.get("plant_nonlinear"):
-            raise ValueError(f"{path}: the plant ran its nonlinear car; the whole-car pass models the linear one")
-        config = config.with_aero(str(bag.meta.get("aero_model") or "transient"))
+        if bag.meta.get("plant_nonlinear") and args.linear:
+            raise ValueError(f"--linear: the plant of {path} ran its nonlinear car; the model is the plant's")
+        config = plant_car(config, bag.meta)
+        config = config.with_(nonlinear=()) if args.linear else config
         record = contract_from_car_record(bag, config)
         if args.outputs_at and args.outputs_at != record.meta["outputs_at"]:
             raise ValueError(f"--outputs-at {args.outputs_at}: a rig bag's outputs are its plant's left limits "
@@ -206,6 +213,7 @@ def _run_car(args: argparse.Namespace) -> int:
     else:
         record = load_car_csv(path)
         record.meta["outputs_at"] = args.outputs_at or "sample"
+        config = config.with_(nonlinear=()) if args.linear else config
     unknown = [c.strip() for c in args.zero_unknown.split(",") if c.strip()]
     missing = [c for c in unknown if c not in OUTPUT_CHANNELS or not record.has(c)]
     if missing:

@@ -9,8 +9,9 @@
 2. reads the bag into the 7-post measured-data contract (``analysis.car.contract``) through a
    DAQ (``measured_car.DAQ_NOISE``, seeded: an emulated rig's channels are exact, a real
    rig's are not), writes it as ``<out>/record.csv`` and puts it through the whole-car loop
-   (``discrepancy record.csv --car CAR.yaml --outputs-at previous`` gives the same: the
-   plant's outputs are its ticks' left limits): ``<out>/loop.md``, ``loop.json``;
+   (``discrepancy record.csv --car CAR.yaml --outputs-at previous --linear`` gives the same:
+   the plant's outputs are its ticks' left limits, and it ran the linear car, the bag says;
+   the CSV does not): ``<out>/loop.md``, ``loop.json``;
 3. writes what the loop found that is physics (not a sensor's fault) as the corrected model,
    ``<out>/corrected_effects.yaml`` beside the car file, and re-runs the same test on the
    nominal car (``<out>/nominal``) and on the corrected one (``<out>/corrected``);
@@ -67,7 +68,7 @@ def _check(args: argparse.Namespace):
         raise ValueError(f"--rate-hz {args.rate_hz:g}: must be > 0")
     args.car = args.car or Path(config_path("f4_single_seater.yaml"))
     params = CarParams.from_yaml(args.car)
-    config = VehicleConfig.from_car_params(params)
+    config = VehicleConfig.from_car_params(params, Path(args.car).stem)
     truth = PlacedEffects.from_yaml(args.truth)
     if not truth:
         raise ValueError(f"{args.truth}: no effects: the car on the rig would be the nominal")
@@ -106,7 +107,7 @@ def _run(args: argparse.Namespace, name: str, effects: Path | None) -> Path:
 
 
 def _close_the_loop(args, params, config, truth, progress):
-    from aero_rig_nodes.analysis.car.contract import contract_from_car_record
+    from aero_rig_nodes.analysis.car.contract import contract_from_car_record, plant_car
     from aero_rig_nodes.analysis.discrepancy.car_refine import find_car_effect
     from aero_rig_nodes.analysis.discrepancy.car_report import car_report, car_summary_text, rerun_table, rerun_text
     from aero_rig_nodes.analysis.measured_car import with_daq_noise, write_car_csv
@@ -115,14 +116,14 @@ def _close_the_loop(args, params, config, truth, progress):
 
     def record_of(bag: Path):
         rec = load_car_input(bag, params)
-        return contract_from_car_record(rec, config.with_aero(str(rec.meta.get("aero_model") or "transient")))
+        return contract_from_car_record(rec, plant_car(config, rec.meta))
 
     truth_bag = _run(args, "truth", args.truth.resolve())
     exact = record_of(truth_bag)
     record = with_daq_noise(exact, args.seed)
     write_car_csv(record, args.out / "record.csv")
     progress("the whole-car discrepancy loop on the rig's record")
-    model = config.with_aero(str(exact.meta.get("aero_model") or "transient"))
+    model = plant_car(config, exact.meta)
     finding = find_car_effect(record, model)
     report = car_report(record, model, finding)
     (args.out / "loop.json").write_text(json.dumps(report, indent=2, default=float))

@@ -32,7 +32,16 @@ from ..measured import MeasuredRecord
 from ..measured_car import CORNERS, LOADERS, validate_car
 from .record import CarRecord
 
-__all__ = ["contract_from_car_record"]
+__all__ = ["contract_from_car_record", "plant_car"]
+
+
+def plant_car(config: VehicleConfig, meta: dict) -> VehicleConfig:
+    """The car a rig bag's plant ran, from its file's ``config`` and the bag's ``meta``: the run's
+    aero model, and the linear car when the plant ran it (its ``nonlinear`` parameter false:
+    the file's ``nonlinear`` switches say which parts a nonlinear plant has, not that it ran
+    them); a bag that does not say keeps the file's."""
+    config = config.with_aero(str(meta.get("aero_model") or "transient"))
+    return config.with_(nonlinear=()) if meta.get("plant_nonlinear") is False else config
 
 
 def contract_from_car_record(rec: CarRecord, config: VehicleConfig) -> MeasuredRecord:

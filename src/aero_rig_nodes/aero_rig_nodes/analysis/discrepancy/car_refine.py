@@ -103,6 +103,7 @@ class _Fit:
         # Held forces alone at the candidate's one corner: the variants go in one batch (at an
         # axle's two corners, least_squares' own differences: the batch kernel is one corner's).
         self.batched = (effect.linear_terms(effect.defaults()) is None and where in res.config.corner_names
+                        and not res.config.nonlinear
                         and not any(ce.effect.linear_terms(ce.params) is None for ce in res.effects))
 
     def params(self, x: np.ndarray) -> dict[str, float]:
@@ -279,9 +280,11 @@ def find_car_effect(record: MeasuredRecord, config: VehicleConfig) -> CarFinding
         j_left = float(np.sum(whole.w0[whole.hold] ** 2))
     share = (j0_hold - j_left) / max(j0_hold - floor, 1e-12)
     # What the library explains is not most of it, and what is left stands out of the noise's
-    # own spread, at UNEXPLAINED_SPREADS of its standard deviation (a small effect's excess is
-    # itself mostly that spread): no name.
-    if share < EXPLAINED_SHARE and j_left - floor > UNEXPLAINED_SPREADS * indistinguishable(n_hold):
+    # own spread (with the load-cell noise's response where it is simulated: ``car_noise``), at
+    # UNEXPLAINED_SPREADS of its standard deviation (a small effect's excess is itself mostly
+    # that spread): no name.
+    spread = math.sqrt(indistinguishable(n_hold) ** 2 + res.load_noise_variance)
+    if share < EXPLAINED_SHARE and j_left - floor > UNEXPLAINED_SPREADS * spread:
         return CarFinding("unexplained residual", None, (), j0_hold, screened, (), share,
                           signature(CarResidual(record, config, explained, sigma=res.sigma), record.rate_hz))
     found, small = _resolved(record, config, found, res.sigma)

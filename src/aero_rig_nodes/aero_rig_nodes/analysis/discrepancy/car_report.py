@@ -62,7 +62,7 @@ def car_report(record: MeasuredRecord, config: VehicleConfig, finding: CarFindin
         "explained_share": finding.explained_share,
         "signature": finding.signature,
         "channels": channels,
-        "model": {"car": config.name, "linear": True, "not_modelled": list(config.nonlinear)},
+        "model": {"car": config.name, "linear": not config.nonlinear, "nonlinear_parts": list(config.nonlinear)},
         "zero_unknown": after.zero_offsets,
     }
 
@@ -97,10 +97,9 @@ def car_summary_text(report: dict[str, Any]) -> str:
     for channel, offset in report.get("zero_unknown", {}).items():
         lines.append(f"- {channel}: its zero not the contract's, an offset fitted ({offset:.4g} {UNITS[channel]}); "
                      "its static level is no evidence")
-    left_out = report["model"]["not_modelled"]
-    if left_out:
-        lines.append(f"- the nominal is the linear car: the file's nonlinear parts ({', '.join(left_out)}) "
-                     "are not modelled in this pass")
+    parts = report["model"]["nonlinear_parts"]
+    lines.append(f"- the nominal: {report['model']['car']} with its own {', '.join(parts)}" if parts else
+                 f"- the nominal: {report['model']['car']}, its linear car")
     lines += ["", "Held-out residual RMS per channel (the last "
               f"{100 * (1 - FIT_FRACTION):.0f} % of the record, which no fit saw):", "",
               "| channel | unit | noise | before | after | after / noise |", "|---|---|---:|---:|---:|---:|"]

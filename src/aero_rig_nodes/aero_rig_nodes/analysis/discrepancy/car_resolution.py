@@ -6,6 +6,10 @@ Two rules (either makes a held term negligible, reported as such and not as foun
   the body's mass or inertias) smaller than ``RESOLUTION`` of the nominal quantity it corrects:
   0.1 %, far below what a spring or damper is made to or a rig sets up (on a 4 s nominal F4
   record the loop once held an FR spring 18 N/m stiffer: 0.03 % of its 58.7 kN/m wheel rate);
+  a CG position error, of the wheelbase (2.5 mm on the F4, 0.1 % of its weight on the front
+  axle: below a corner-weight scale's 0.5 kg a pad; on a 12 s nominal F4 record riding on its
+  packers, 3 N of load-cell noise once held a CG 0.4 mm back: the slow part of that noise is
+  the same moment about the stops);
 * any term that changes no channel by ``NEGLIGIBLE_SHARE`` of that channel's noise (RMS over
   the record): no transducer of the record would see it.
 
@@ -50,6 +54,8 @@ def nominal_quantity(config: VehicleConfig, name: str, where: str) -> float | No
         corners = config.axle_corners[config.axle_names.index(where)]
         bar = [k for left, right, k in config.anti_roll_bars if (left, right) == tuple(corners)]
         return float(bar[0]) if bar and bar[0] > 0 else float(config.wheel_rate_Npm[corners[0]])
+    if name == "cg_position_error":
+        return float(np.ptp(config.axle_x_m))                  # the wheelbase
     body = {"body_mass_error": 0, "pitch_inertia_error": 1, "roll_inertia_error": 2}
     return float(m[body[name], body[name]]) if name in body and body[name] < config.n_body else None
 

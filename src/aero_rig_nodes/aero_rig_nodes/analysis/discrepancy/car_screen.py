@@ -33,6 +33,7 @@ Stated choices:
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Mapping
 
@@ -43,13 +44,13 @@ from aero_rig_nodes.physics.effects import FORCE_FIELDS, REGISTRY, SIGNAL_INPUTS
 from aero_rig_nodes.physics.effects.across_axle import AXLE_EFFECTS
 from aero_rig_nodes.physics.effects.car_terms import CAR_TERMS, apply_car_term, car_term_places
 from aero_rig_nodes.physics.effects.on_car import CarEffect, CarEffectSimulator, place_effect
-from aero_rig_nodes.physics.modal import ModalSimulator
+from aero_rig_nodes.physics.modal import ModalSimulator, discretise_exact
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
 from ..measured import MeasuredRecord
 from ..measured_car import car_inputs, model_outputs
 from .car import run_on
-from .car_noise import noise_floor
+from .car_noise import load_noise_response, noise_floor
 from .residual import noise_sigma
 from .screen import force_matrix, screen_points
 
@@ -149,13 +150,27 @@ class CarResidual:
         raw = self._raw_channels(self.out)
         self.zero_offsets = {self.channels[j]: float(np.mean(measured[:self._n_mean, j] - raw[:self._n_mean, j]))
                              for j in self.zero_unknown}
+        self.noise_bias = np.zeros_like(raw)       # the load-cell noise rectified by the car's own parts
         self.base = self._about_zero(raw)
         residual = self._about_zero(measured) - self.base
         self.sigma = sigma if sigma is not None else np.array(
             [noise_sigma(residual[:, j], record.rate_hz) for j in range(residual.shape[1])])
+        # A perfect model's mean square: exact for the linear car, simulated on its own nonlinear parts
+        # (``car_noise``), which also rectify the noise the model takes in with the loads: taken off.
+        self.load_noise_variance = 0.0      # what the load-cell noise's response adds to the held-out spread
+        if self.sim.own is None:
+            self.floor = noise_floor(record, self.sim.sysc, self.rows, self.sigma)
+        else:
+            self.floor, self.noise_bias, self.load_noise_variance = load_noise_response(
+                self.loads, record.rate_hz, self._with_loads, self.base, self.sigma, self.hold)
+            self.base = self.base - self.noise_bias
+            residual = residual + self.noise_bias
         self.w0 = residual / self.sigma
-        self.floor = noise_floor(record, self.sim.sysc, self.rows, self.sigma)   # a perfect model's mean square
         self._responses: dict[str, ModalSimulator] = {}
+
+    def _with_loads(self, loader_force_N: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The record's channels of this car driven with other loader forces."""
+        return self.channels_of(run_on(self.sim, self.inputs._replace(loader_force_N=loader_force_N)))
 
     def _raw_channels(self, result) -> NDArray[np.float64]:
         out = np.array(result.outputs[:, self.rows])
@@ -174,8 +189,9 @@ class CarResidual:
 
     def channels_of(self, result) -> NDArray[np.float64]:
         """The record's channels (N, m) of a simulation, as the explained sensors read them
-        (a zero-unknown channel about its own mean)."""
-        return self._about_zero(self._raw_channels(result))
+        (a zero-unknown channel about its own mean), less the load-cell noise's rectified part."""
+        y = self._about_zero(self._raw_channels(result))
+        return y - self.noise_bias[:len(y)]
 
     def run(self, sim: CarEffectSimulator, upto: int | None = None):
         """``sim`` on this record's inputs (its first ``upto`` samples), as the nominal ran."""
@@ -193,15 +209,31 @@ class CarResidual:
                        o[f"sprung_acc_mps2[{corner}]"], o[f"unsprung_acc_mps2[{corner}]"], None, self.dt)
 
     def response(self, corner: str, forces: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The weighted channels' response to the five forces (N, 5) held at ``corner``."""
+        """The weighted channels' response to the five forces (N, 5) held over each sample at
+        ``corner``: through the linear car, or a car with its own nonlinear parts linearised
+        about the nominal run (``CarEffectSimulator.equivalent``: on a car riding on its
+        packers the linear car's response ranks a damper change below a tyre's)."""
         sysc = self.sim.sysc
         cols = [list(sysc.input_labels).index(f"{f}[{corner}]") for f in FORCE_FIELDS]
+        a, b = (np.asarray(m, float) for m in (self.linearised.sysc.A, self.linearised.sysc.B))
         if corner not in self._responses:
-            ad, bd = self.sim.discrete
+            ad, bd, _ = discretise_exact(a, b[:, cols], self.dt, "zoh")
             c, d = np.asarray(sysc.C)[self.rows], np.asarray(sysc.D)[np.ix_(self.rows, cols)]
-            self._responses[corner] = ModalSimulator(ad, bd[:, cols], c, d)
-        x0 = np.linalg.solve(np.asarray(sysc.A), -np.asarray(sysc.B)[:, cols] @ forces[0])
+            self._responses[corner] = ModalSimulator(ad, bd, c, d)
+        x0 = np.linalg.solve(a, -b[:, cols] @ forces[0])
         return self._about_zero(np.asarray(self._responses[corner].run(forces, x0))) / self.sigma
+
+    @functools.cached_property
+    def engaged(self) -> NDArray[np.float64] | None:
+        """The share of the nominal run's samples each of the car's own hinges was engaged in."""
+        return self.sim.engagement(self.out, self.road, self.loads, self.inputs.road_vel_mps)
+
+    @functools.cached_property
+    def linearised(self) -> CarEffectSimulator:
+        """The car linearised about the nominal run (the linear car, without own parts)."""
+        return self.sim.equivalent(self.engaged)
+
+
 
 
 def _signals_of(res: CarResidual, ce: CarEffect) -> Signals:
@@ -273,10 +305,30 @@ def _screen_sensors(res: CarResidual) -> list[CarCandidate]:
     return rows
 
 
-def term_response(res: CarResidual, name: str, where: str, value: float) -> NDArray[np.float64]:
-    """The weighted channels of the car with a car term at ``value``, minus the nominal's."""
+def term_response(res: CarResidual, name: str, where: str, value: float, upto: int | None = None
+                  ) -> NDArray[np.float64]:
+    """The weighted channels of the car with a car term at ``value``, minus the nominal's (the
+    record's first ``upto`` samples)."""
     sim = CarEffectSimulator(apply_car_term(res.config, name, where, value), res.effects, res.dt)
-    return (res.channels_of(res.run(sim)) - res.base) / res.sigma
+    model = res.channels_of(res.run(sim, upto))
+    return (model - res.base[:len(model)]) / res.sigma
+
+
+def _grid_leaders(res: CarResidual, term, where: str, theta: float) -> list[float]:
+    """The values of a gridded term to simulate in full: the linearised fit's (its linear
+    extrapolation can promise a gain the car does not give: on the F4 as filed a twist
+    compliance half the truth's claimed 46,667 and made the record worse) and the grid's. Where
+    the car holds forces (its own parts, an explained effect: a run costs seconds, and 25 of
+    them doubled the rig day's 70 s record to two minutes) the grid is ranked on the fit
+    window only (``FIT_WINDOW_S``, the part the gain is taken on; the car linearised about the
+    nominal run, each stop a spring by its share of contact, ranked a stiff chassis's twist
+    wrong: its 53 Hz mode lives in the stops' contacts) and only its best simulated in full."""
+    if not res.sim.holds:
+        return [theta, *term.grid]
+    n = min(int(res.fit.sum()), int(round(FIT_WINDOW_S / res.dt)))
+    w = res.w0[:n]
+    best = max(term.grid, key=lambda v: -float(np.sum((w - term_response(res, term.name, where, v, n)) ** 2)))
+    return [theta, best]
 
 
 def _screen_car_terms(res: CarResidual) -> list[CarCandidate]:
@@ -288,13 +340,10 @@ def _screen_car_terms(res: CarResidual) -> list[CarCandidate]:
             sens = term_response(res, term.name, where, h) / h
             a, b = sens[res.fit].ravel(), res.w0[res.fit].ravel()
             theta = float(np.clip(a @ b / (a @ a), term.lower, term.upper))
-            # The linearised fit, and the term's own grid simulated exactly: the best on the fit part.
-            # The grid only where the car runs modally (no held nonlinear force explained yet: a run
-            # is a tenth of a second on a rig day's record); beside a held force a run costs seconds
-            # (25 of them doubled the rig day's 70 s record to two minutes), and the linearised fit ranks it.
-            grid = term.grid if not res.sim.nonlinear else ()
-            tries = [(theta, theta * sens)] + [(v, term_response(res, term.name, where, v)) for v in grid]
             gain = lambda m, r: float(np.sum(res.w0[m] ** 2) - np.sum((res.w0[m] - r[m]) ** 2))  # noqa: E731
+            tries = [(theta, theta * sens)]
+            if term.grid:    # the term's own grid, and the linearised fit, simulated exactly: the best on the fit part
+                tries = [(v, term_response(res, term.name, where, v)) for v in _grid_leaders(res, term, where, theta)]
             theta, resp = max(tries, key=lambda t: gain(res.fit, t[1]))
             rows.append(CarCandidate(term.name, where, {term.parameter: theta}, gain(res.fit, resp),
                                      gain(res.hold, resp), gain(res.hold, resp) >= min_gain(n_hold)))

@@ -26,6 +26,7 @@ here), the linear response modally; without a nonlinear effect a run is modal on
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
@@ -40,6 +41,7 @@ from ..vehicle.statespace import plant_lti
 from .base import FORCE_FIELDS, Effect, LinearTerms, Signals, get_effect
 from .corner_terms import CORNER_SIGNALS, fold_gains, force_columns, signal_rows, stiffness_gains
 from .holds import sample_road_velocity
+from .own_parts import own_parts
 from .simulate import substeps_for_mass
 from .stepping import held_forces
 from .stiction import refuse_stick_slip
@@ -116,6 +118,7 @@ class CarSimResult:
     labels: tuple[str, ...]
     forces: NDArray[np.float64]              # (N, n_nonlinear): each nonlinear effect's main force, first sub-step
     substeps: int
+    states: NDArray[np.float64] | None = None   # (N, n_x) at t_k, where stepped (the car's own parts)
 
     def __getitem__(self, label: str) -> NDArray[np.float64]:
         return self.outputs[:, self.labels.index(label)]
@@ -194,9 +197,9 @@ def car_with_effects(config: VehicleConfig, effects: Sequence[CarEffect], *, add
 class CarEffectSimulator:
     """The loader-driven car with effects at its corners, at ``dt_s``: ``run(road, loaders)``, from the zero.
 
-    The car is the linear car (``DiscreteCar``'s, the plant node's default): the parts a car
-    file switches on in ``nonlinear`` (its own damper curves, bump stops, lift-off) are for
-    ``NonlinearCar`` and are not in it."""
+    The car is the linear car (``DiscreteCar``'s, the plant node's default) with the parts its
+    file switches on in ``nonlinear`` (its own damper curves, bump stops, lift-off: ``own_parts``,
+    the plant's ``NonlinearCar``'s hinges moved to the zero), held like the effects' forces."""
 
     def __init__(self, config: VehicleConfig, effects: Sequence[CarEffect], dt_s: float, *,
                  substeps: int | None = None) -> None:
@@ -206,12 +209,19 @@ class CarEffectSimulator:
         self.sysc, self.nonlinear = car_with_effects(config, effects)
         refuse_stick_slip([(ce.effect, ce.params) for ce in self.nonlinear], "the whole car's simulator")
         self.labels = tuple(self.sysc.output_labels)
-        self.substeps = int(substeps) if substeps else car_substeps(config, self.nonlinear, self.dt_s)
+        self.own = own_parts(config, self.dt_s)
+        self.substeps = int(substeps) if substeps else max(car_substeps(config, self.nonlinear, self.dt_s),
+                                                           self.own.substeps if self.own else 1)
         if self.substeps < 1:
             raise ParameterError(f"substeps = {substeps!r}: must be >= 1")
         self._n_drive = 2 * config.n_corners + len(config.loader_names)
-        h = self.dt_s / (self.substeps if self.nonlinear else 1)
+        h = self.dt_s / (self.substeps if self.holds else 1)
         self._ad, self._bd, _ = discretise_exact(self.sysc.A, self.sysc.B, h, "zoh")
+
+    @property
+    def holds(self) -> bool:
+        """Whether a run holds forces over sub-steps (an effect's or the car's own nonlinear parts)."""
+        return bool(self.nonlinear) or self.own is not None
 
     @property
     def discrete(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -254,16 +264,18 @@ class CarEffectSimulator:
         if outputs_at not in ("sample", "previous"):
             raise ParameterError(f"outputs_at = {outputs_at!r}: must be 'sample' or 'previous'")
         left = outputs_at == "previous"
-        if not self.nonlinear:
+        if not self.holds:
             nd = self._n_drive
             d = np.asarray(self.sysc.D)[:, :nd]
             y = np.array(ModalSimulator(self._ad, self._bd[:, :nd], self.sysc.C, d).run(u, x0))
             return CarSimResult(_left_limits(y, u, d, left, self._rest(u)), self.labels,
                                 np.zeros((len(u), 0)), 1)
         corners = {c for ce in self.nonlinear for c in ce.corners}
-        forces = (self._one_corner_forces(u, x0, corners.pop(), [[dict(ce.params) for ce in self.nonlinear]])[0]
-                  if len(corners) == 1 else self._held_forces(u, x0))          # (N * ns, 5 * n_corners)
-        return self._result(u, x0, forces, left)
+        if len(corners) == 1 and self.own is None:
+            forces = self._one_corner_forces(u, x0, corners.pop(), [[dict(ce.params) for ce in self.nonlinear]])[0]
+            return self._result(u, x0, forces, left)
+        forces, states = self._held_forces(u, x0)          # (N * ns, 5 * n_corners), (N, n_x)
+        return self._result(u, x0, forces, left, states)
 
     def run_variants(self, road_m: ArrayLike, loader_force_N: ArrayLike | None,
                      variants: Sequence[Sequence[Mapping[str, float]]], *, start: str = "rest",
@@ -273,8 +285,9 @@ class CarEffectSimulator:
         one-corner kernel's batch: a finite-difference Jacobian costs about one run. The
         sub-steps are this simulator's, whatever a variant's own rule would ask."""
         corners = {c for ce in self.nonlinear for c in ce.corners}
-        if len(corners) != 1 or any(len(v) != len(self.nonlinear) for v in variants):
-            raise PhysicsError("run_variants: nonlinear effects at one corner, one parameter mapping each per variant")
+        if len(corners) != 1 or any(len(v) != len(self.nonlinear) for v in variants) or self.own is not None:
+            raise PhysicsError("run_variants: nonlinear effects at one corner, one parameter mapping each per variant, "
+                               "on a car without its own nonlinear parts")
         u, x0 = self._prepare(road_m, loader_force_N, start, road_vel_mps)
         validated = [[ce.effect.validate(p, f"effects.{ce.corner}") for ce, p in zip(self.nonlinear, v)] for v in variants]
         left = outputs_at == "previous"
@@ -298,15 +311,19 @@ class CarEffectSimulator:
         return rest
 
     def _result(self, u: NDArray[np.float64], x0: NDArray[np.float64], forces: NDArray[np.float64],
-                left: bool = False) -> CarSimResult:
+                left: bool = False, states: NDArray[np.float64] | None = None) -> CarSimResult:
+        """The outputs at t_k: from ``states`` (x at t_k, as stepped) or the forces held over
+        every sub-step (re-run modally)."""
         ns = self.substeps
         u_all = np.hstack([np.repeat(u, ns, axis=0), forces])
-        y = np.array(ModalSimulator(self._ad, self._bd, self.sysc.C, self.sysc.D).run(u_all, x0)[::ns])
+        if states is None:
+            y = np.array(ModalSimulator(self._ad, self._bd, self.sysc.C, self.sysc.D).run(u_all, x0)[::ns])
+        else:
+            y = states @ np.asarray(self.sysc.C).T + u_all[::ns] @ np.asarray(self.sysc.D).T
         main = [self._main_column(ce) for ce in self.nonlinear]
         held = np.hstack([u, forces[ns - 1::ns]])      # what was held over the last sub-step before t_k+1
         return CarSimResult(_left_limits(y, held, np.asarray(self.sysc.D), left, self._rest(u), u_all[::ns]),
-                            self.labels,
-                            forces[::ns][:, main], ns)
+                            self.labels, forces[::ns][:, main], ns, states)
 
     def _main_column(self, ce: CarEffect) -> int:
         return self.config.corner_names.index(ce.corner) * len(FORCE_FIELDS) + FORCE_FIELDS.index(ce.effect.acts_on[0])
@@ -342,17 +359,24 @@ class CarEffectSimulator:
             out.append(forces)
         return out
 
-    def _held_forces(self, u: NDArray[np.float64], x0: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The nonlinear forces of every sub-step: x(k+1) = Ad x(k) + Bu u(k) + Bf f(x(k), u(k)).
+    def _held_forces(self, u: NDArray[np.float64], x0: NDArray[np.float64]
+                     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The forces of every sub-step and the states at t_k: x(k+1) = Ad x(k) + Bu u(k) + Bf f(x(k), u(k)),
+        f the effects' forces, held over the sub-step; the car's own nonlinear parts
+        (``own_parts``: hinges, one product each way) ramp over it instead, from their value at
+        its start to their value at the predicted end (first-order hold, one predictor-corrector
+        pass: second order where a part's force is smooth, so its damper curves need no finer
+        sub-steps than the plant's rule for the continuous car's accuracy).
 
-        Only the force columns the effects use are stepped; the effects see numpy scalars (an
-        overflowing force is inf with a warning, as on arrays, then refused below)."""
+        Only the force columns used are stepped; the effects see numpy scalars (an overflowing
+        force is inf with a warning, as on arrays, then refused below)."""
         ns, nd, cfg = self.substeps, self._n_drive, self.config
         labels, inputs = list(self.labels), list(self.sysc.input_labels)
         c = np.asarray(self.sysc.C)
         u_sub = np.repeat(u, ns, axis=0)
         drive = u_sub @ self._bd[:, :nd].T
-        used: list[int] = []
+        own = self.own
+        used: list[int] = list(own.columns) if own else []
         plan = []
         for ce in self.nonlinear:
             slots = []
@@ -365,24 +389,77 @@ class CarEffectSimulator:
                     slots.append((FORCE_FIELDS.index(field_name), used.index(col), sign))
             road_i = inputs.index(f"road_m[{ce.corner}]"), inputs.index(f"road_vel_mps[{ce.corner}]")
             plan.append((ce.effect, dict(ce.params), road_i, slots))
-        rows = np.vstack([signal_rows_of(c, labels, ce) for ce in self.nonlinear])
+        rows = np.vstack([signal_rows_of(c, labels, ce) for ce in self.nonlinear] or [np.zeros((0, c.shape[1]))])
         bf = self._bd[:, nd:][:, used]
         held = np.zeros((len(drive), len(used)))
+        if own:   # the hinges' drive part at every sub-step at once; their state part in the loop
+            n_own, hinge_rows, hinge_u = len(own.columns), own.rows_x, u_sub @ own.rows_u.T - own.offset
+            own_bf, own_ramp = (m @ own.weight for m in self._own_holds())
+        states = np.empty((len(u), x0.size))
         ad, x, f64 = self._ad, x0.copy(), np.float64
         for k in range(len(drive)):
-            sig = (rows @ x).tolist()
+            if k % ns == 0:
+                states[k // ns] = x
             f = held[k]
-            for e, (effect, p, (ri, vi), slots) in enumerate(plan):
-                sd, ud, sv, uv = sig[4 * e:4 * e + 4]
-                out = effect.force(Signals(f64(sd), f64(ud), f64(sv), f64(uv), u_sub[k, ri], u_sub[k, vi]), p)
-                for field_i, slot, sign in slots:
-                    f[slot] += sign * out[field_i]
-            x = ad @ x + drive[k] + bf @ f
+            step = ad @ x + drive[k]
+            if plan:
+                sig = (rows @ x).tolist()
+                extra = np.zeros(len(used))
+                for e, (effect, p, (ri, vi), slots) in enumerate(plan):
+                    sd, ud, sv, uv = sig[4 * e:4 * e + 4]
+                    out = effect.force(Signals(f64(sd), f64(ud), f64(sv), f64(uv), u_sub[k, ri], u_sub[k, vi]), p)
+                    for field_i, slot, sign in slots:
+                        extra[slot] += sign * out[field_i]
+                f += extra
+                step += bf @ extra
+            if own:                 # predict the end with the start's forces, then ramp to the end's
+                hinges = np.maximum(hinge_rows @ x + hinge_u[k], 0.0)
+                f[:n_own] += own.weight @ hinges     # beside any effect force in the same column
+                step += own_bf @ hinges
+                step += own_ramp @ (np.maximum(hinge_rows @ step + hinge_u[k], 0.0) - hinges)
+            x = step
         if not np.all(np.isfinite(held)):
             raise PhysicsError("the effects' forces diverged (a NaN or inf): the car with these effects is unstable")
         forces = np.zeros((len(drive), len(FORCE_FIELDS) * cfg.n_corners))
         forces[:, used] = held
-        return forces
+        return forces, states
+
+    def engagement(self, result: CarSimResult, road_m: ArrayLike, loader_force_N: ArrayLike | None = None,
+                   road_vel_mps: ArrayLike | None = None) -> NDArray[np.float64] | None:
+        """The share of ``result``'s samples each of the car's own hinges was engaged in (a closed
+        stop, a damper curve's slope in use); None without own parts."""
+        if self.own is None:
+            return None
+        if result.states is None:
+            raise PhysicsError("engagement: a run of this simulator (its states at t_k) is needed")
+        own, u = self.own, self._inputs(road_m, loader_force_N, road_vel_mps)
+        return np.mean(result.states @ own.rows_x.T + u @ own.rows_u.T - own.offset > 0.0, axis=0)
+
+    def equivalent(self, engaged: NDArray[np.float64] | None) -> "CarEffectSimulator":
+        """This car with its own parts' hinges as linear springs and dampers weighted by ``engaged``
+        (``engagement`` of a run: equivalent linearisation about it), its held effects left out:
+        a linear car that responds like this one on that run, run modally. Without own parts, the
+        linear car itself (the held effects left out too)."""
+        a, b = np.asarray(self.sysc.A, float), np.asarray(self.sysc.B, float).copy()
+        if self.own is not None and engaged is not None:
+            own, nd = self.own, self._n_drive
+            b_own = b[:, [nd + c for c in own.columns]] @ own.weight * engaged        # (n_x, n_hinges)
+            a = a + b_own @ own.rows_x
+            b[:, :nd] += b_own @ own.rows_u
+        linear = copy.copy(self)
+        linear.sysc = Lti(a, b, self.sysc.C, self.sysc.D, self.sysc.input_labels, self.sysc.output_labels,
+                          self.sysc.state_labels)
+        linear.nonlinear, linear.own, linear.substeps = [], None, 1
+        linear._ad, linear._bd, _ = discretise_exact(a, b, self.dt_s, "zoh")
+        return linear
+
+    def _own_holds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(B_held, B_ramp) of the own parts' force columns at the sub-step: a force held at its start
+        value, and the part of the end value's change that a ramp to it adds (``discretise_exact``'s FOH B1)."""
+        cols = [self._n_drive + c for c in self.own.columns]
+        h = self.dt_s / self.substeps
+        _, b0, b1 = discretise_exact(self.sysc.A, np.asarray(self.sysc.B)[:, cols], h, "foh")
+        return b0 + b1, b1
 
 
 def signal_rows_of(c: NDArray[np.float64], labels: Sequence[str], ce: CarEffect) -> NDArray[np.float64]:
