@@ -243,7 +243,7 @@ def test_a_nominal_record_of_the_car_on_its_packers_is_nothing_found(seed):
     """These records ride on the front packers (the loaders push 650 N over the trim downforce),
     where 3 N of load-cell noise, driving the model, moves the stops' contacts: the floor, the
     noise's rectified part and the spread of its response are simulated (``car_noise``), and
-    nothing is found (seeds 7 and 9: a pitch-inertia error held, 0.16 % of it: negligible)."""
+    nothing is found (seeds 7 and 9: a pitch-inertia error of about 0.2 kg m^2 held, 0.03 % of it: negligible)."""
     f = finding_as_filed(seed=seed)
     assert f.status in ("no significant effect", "negligible effect"), (f.status, [e.label for e in f.effects])
     assert f.best is None and not f.effects

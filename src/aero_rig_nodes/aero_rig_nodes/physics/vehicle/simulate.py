@@ -197,7 +197,8 @@ class NonlinearCar:
         w = self._held.weight
         self._advance = np.ascontiguousarray(np.hstack([ad, bd[:, :nu], bd[:, nu:] @ w]))
         self._ramp = np.ascontiguousarray(b_ramp @ w)
-        self._rows_x, self._rows_u = (np.ascontiguousarray(m) for m in (self._held.rows[:, :nx], self._held.rows[:, nx:]))
+        rows = self._held.rows
+        self._rows_x, self._rows_u = np.ascontiguousarray(rows[:, :nx]), np.ascontiguousarray(rows[:, nx:])
         self._end = np.zeros(w.shape[1])
         self._output_rows = np.ascontiguousarray(np.hstack([c, d[:, :nu], d[:, nu:] @ w]))
         self._z = np.zeros(nx + nu + w.shape[1])            # [x, u, hinges]
