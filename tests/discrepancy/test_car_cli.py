@@ -38,8 +38,8 @@ def test_a_seven_post_csv_gives_the_effect_its_corner_and_each_channel_before_an
 
 def test_the_car_file_as_it_is_brings_its_own_nonlinear_parts(tmp_path, capsys):
     """A record of the F4 with its damper curves, bump stops and lift-off (a softer RR spring)
-    through the file as it is: the spring, and the report names the parts in the nominal; the
-    same record against the linear car (``--linear``) is not found clean: the parts are evidence."""
+    through the file as it is: the spring, and the report names the parts in the nominal (that
+    the parts matter, the car without them 9-54 % off: ``test_own_parts_on_car.py``)."""
     t, channels = f4_record(CarParams.from_yaml(CAR), seconds=4.0, own_nonlinear=True, wheel_rate_change=(3, -5000.0))
     path = tmp_path / "seven_post.csv"
     write_car_csv(validate_car(t, channels, "lab"), path)
@@ -52,8 +52,6 @@ def test_the_car_file_as_it_is_brings_its_own_nonlinear_parts(tmp_path, capsys):
     assert report["effect"]["params"]["delta_Npm"] == pytest.approx(-5000, rel=0.02)
     assert report["model"] == {"car": "f4_single_seater", "linear": False,
                                "nonlinear_parts": ["damper_curves", "bump_stops", "tire_lift_off"]}
-    assert main([str(path), "--car", str(CAR), "--linear", "--json", str(out), "--quiet"]) == 0
-    assert json.loads(out.read_text())["status"] != "effect found"
 
 
 @pytest.mark.parametrize("extra, says", [(["--params-out", "x.yaml"], "--params-out: not options of the whole-car pass"),
@@ -93,3 +91,9 @@ def test_a_channel_whose_zero_is_unknown_gets_its_offset_fitted_and_no_verdict_f
     assert report["zero_unknown"]["damper_fr_m"] == pytest.approx(1.5e-3, abs=1e-4)
     assert main([str(path), "--car", str(CAR), "--zero-unknown", "damper_xx_m"]) == 2
     assert "--zero-unknown damper_xx_m: not output channels" in capsys.readouterr().err
+
+
+def test_linear_is_an_option_of_the_whole_car_pass_only(tmp_path, capsys):
+    assert main([str(tmp_path / "one_corner.csv"), "--linear"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--linear: an option of the whole-car pass (--car)" in err[0]

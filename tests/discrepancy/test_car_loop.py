@@ -238,12 +238,13 @@ def finding_as_filed(**truth):
     return find_car_effect(validate_car(t, channels, f"f4 truth as filed {truth}"), CONFIG_AS_FILED)
 
 
-@pytest.mark.parametrize("seed", [7, 8, 9])
+@pytest.mark.parametrize("seed", [7, 9])
 def test_a_nominal_record_of_the_car_on_its_packers_is_nothing_found(seed):
     """These records ride on the front packers (the loaders push 650 N over the trim downforce),
     where 3 N of load-cell noise, driving the model, moves the stops' contacts: the floor, the
     noise's rectified part and the spread of its response are simulated (``car_noise``), and
-    nothing is found (seeds 7 and 9: a pitch-inertia error of about 0.2 kg m^2 held, 0.03 % of it: negligible)."""
+    nothing is found (a pitch-inertia error of about 0.2 kg m^2 held, 0.03 % of it: negligible; seed 8,
+    "no significant effect", is the scoreboard's ``nominal_8``)."""
     f = finding_as_filed(seed=seed)
     assert f.status in ("no significant effect", "negligible effect"), (f.status, [e.label for e in f.effects])
     assert f.best is None and not f.effects

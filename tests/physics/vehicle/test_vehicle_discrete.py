@@ -57,17 +57,24 @@ def test_current_state_views_and_reset(race: VehicleConfig) -> None:
 
 
 def test_step_allocates_nothing(race: VehicleConfig) -> None:
+    """Three measurements, the least of each kept: tracemalloc traces every thread, and a test
+    worker's messaging thread once put a 1.4 kB peak into one (a clean clone's run); what
+    ``step`` allocates would be in all three."""
     car = DiscreteCar(race, 1e-3)
     road, force = np.full(4, 0.001), np.zeros(3)
     for _ in range(10):
         car.step(road, force)
-    tracemalloc.start()
-    tracemalloc.reset_peak()
-    before = tracemalloc.get_traced_memory()[0]
-    for _ in range(1000):
-        car.step(road, force)
-    current, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
+    kept, peaks = [], []
+    for _ in range(3):
+        tracemalloc.start()
+        tracemalloc.reset_peak()
+        before = tracemalloc.get_traced_memory()[0]
+        for _ in range(1000):
+            car.step(road, force)
+        current, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        kept.append(current - before)
+        peaks.append(peak - before)
     # nothing kept (a byte per tick would be 1000 B), and no transient array: a copy of the 47
     # outputs (488 B) or of the 14 x 14 transition matrix (1.7 kB) would show in the peak.
-    assert peak - before < 480 and current - before < 500
+    assert min(peaks) < 480 and min(kept) < 500, (peaks, kept)

@@ -234,8 +234,6 @@ class CarResidual:
         return self.sim.equivalent(self.engaged)
 
 
-
-
 def _signals_of(res: CarResidual, ce: CarEffect) -> Signals:
     """The signals an effect placed on the car sees: its corner's, or across an axle the left
     corner's minus the right's (``across_axle``)."""

@@ -223,11 +223,6 @@ class CarEffectSimulator:
         """Whether a run holds forces over sub-steps (an effect's or the car's own nonlinear parts)."""
         return bool(self.nonlinear) or self.own is not None
 
-    @property
-    def discrete(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """(Ad, Bd) of the car at the (sub)step: the state map and every input's column (``sysc``'s order)."""
-        return self._ad, self._bd
-
     def _inputs(self, road_m: ArrayLike, loader_force_N: ArrayLike | None,
                 road_vel_mps: ArrayLike | None = None) -> NDArray[np.float64]:
         cfg = self.config
