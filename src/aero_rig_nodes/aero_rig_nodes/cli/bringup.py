@@ -134,8 +134,10 @@ def preflight(args: argparse.Namespace) -> str:
 
 
 def _check_test(args: argparse.Namespace) -> None:
-    """The test's description (``--test`` and ``--post test.*``) parses, before any node starts;
-    its segments go into the run's record (``args.segments``)."""
+    """The test's description (``--test`` and ``--post test.*``) parses, before any node starts,
+    and asks nothing of the posts at or above their Nyquist frequency (sampled at the rig's
+    rate a 2 kHz sine on a 1 kHz rig is a constant: it ran and passed with posts that never
+    moved); its segments go into the run's record (``args.segments``)."""
     import yaml
 
     from aero_rig_nodes.physics.rigtest import TestSpecError, parse_sequence, specs_from_params
@@ -147,10 +149,19 @@ def _check_test(args: argparse.Namespace) -> None:
             if name.startswith("test."):
                 given[name] = yaml.safe_load(text)
         specs = specs_from_params(given)
+        if args.test is not None and not args.test.strip():
+            raise UsageError("--test is empty: name a test, or leave --test out for the posts' default")
         if args.test:
             specs = parse_sequence(args.test, specs[0])
     except (TestSpecError, yaml.YAMLError) as err:
         raise UsageError(f"the test: {err}") from err
+    nyquist = 0.5 * args.rate_hz
+    for i, spec in enumerate(specs, 1):
+        top = spec.highest_frequency_hz
+        if top is not None and top >= nyquist:
+            what = f"{spec.signal} at {top:g} Hz" if spec.signal == "sine" else f"{spec.signal} to {top:g} Hz"
+            raise UsageError(f"the test: segment {i}: {what} is at or above the posts' Nyquist frequency "
+                             f"({nyquist:g} Hz at {args.rate_hz:g} Hz): the posts cannot play it")
     args.segments = [spec.to_dict() for spec in specs]
 
 

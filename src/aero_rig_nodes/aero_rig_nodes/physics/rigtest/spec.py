@@ -168,6 +168,16 @@ class TestSpec(Section):
         """Time from the signal's start to the segment's end [s]."""
         return self.duration_s - self.start_s
 
+    @property
+    def highest_frequency_hz(self) -> float | None:
+        """The highest frequency the signal asks of the posts: a sine's, a sweep's end, a random
+        road band's top; None for a step, a rest or a replay (their samples are what they are)."""
+        if self.signal == "sine":
+            return self.frequency_hz
+        if self.signal in SWEEPS:
+            return max(self.f0_hz, self.f1_hz)
+        return self.band_hz[-1] if self.signal == "random" else None
+
     # -- building -----------------------------------------------------------------------
     @classmethod
     def from_params(cls, params: Mapping[str, Any], base: "TestSpec | None" = None) -> "TestSpec":
