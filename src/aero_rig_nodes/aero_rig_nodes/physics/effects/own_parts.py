@@ -44,10 +44,6 @@ class OwnParts(NamedTuple):
     columns: tuple[int, ...]         # the corner-force column of each weight row
     substeps: int                    # the plant's sub-steps for them at the tick
 
-    def forces(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The held forces (2 n_corners,) at state ``x`` and drive ``u`` (for checks and starts)."""
-        return self.weight @ np.maximum(self.rows_x @ x + self.rows_u @ u - self.offset, 0.0)
-
 
 def trim_displacement(config: VehicleConfig) -> NDArray[np.float64]:
     """The plant's trim state measured from the zero: the linear car's static displacement
