@@ -109,3 +109,35 @@ def test_an_effect_beside_the_cars_own_parts_at_the_same_corner():
                                (f"hub_acc_{c}_mps2", "unsprung_acc_mps2")):
             err = np.sqrt(np.mean((res[f"{label}[{c.upper()}]"] - truth[channel]) ** 2)) / np.std(truth[channel])
             assert err < TOLERANCE, (channel, err)
+
+
+def test_cars_stepped_together_are_each_what_a_run_alone_gives():
+    """``run_together`` (a Jacobian's variants, a screen's car terms, the load-noise runs: one
+    fused loop for all) against each car run alone, on a drive that closes the stops and
+    engages the rear packers the cars add: other packer parameters, another spring at one
+    corner (other matrices), a stiffer rear bar (another car), other loader forces; equal to
+    1e-12 of what each car's parts and packers change, and the cars differ by far more."""
+    from aero_rig_nodes.physics.effects.car_terms import apply_car_term
+    from aero_rig_nodes.physics.effects.on_car import CarEffect, place_effect, run_together
+    from aero_rig_nodes.physics.effects.across_axle import car_effect
+
+    road, loads = drive(0.004, 400.0)
+    packers = lambda cfg, gap, rate, *more: CarEffectSimulator(cfg, [*place_effect(  # noqa: E731
+        cfg, car_effect("bump_stop"), "rear", {"gap_m": gap, "stiffness_Npm": rate}), *more], DT)
+    spring = CarEffect.make("spring_error", "FL", {"delta_Npm": 4000.0})
+    stiffer_bar = apply_car_term(CONFIG, "anti_roll_bar_error", "rear", 5000.0)
+    runs = [(packers(CONFIG, 0.003, 1e5), loads), (packers(CONFIG, 0.0035, 1e5), loads),
+            (packers(CONFIG, 0.003, 1.2e5, spring), loads), (packers(stiffer_bar, 0.003, 1e5), loads),
+            (packers(CONFIG, 0.003, 1e5), loads * 1.1)]
+    assert len({sim.substeps for sim, _ in runs}) == 1
+    together = run_together(runs, road, start="static")
+    plain = CarEffectSimulator(CONFIG.with_(nonlinear=()), [], DT).run(road, loads, start="static").outputs
+    alone = [sim.run(road, f, start="static") for sim, f in runs]
+    for (sim, _), batch, single in zip(runs, together, alone):
+        size = np.max(np.abs(single.outputs - plain), axis=0)
+        assert np.all(np.abs(batch.outputs - single.outputs) <= 1e-12 * size + 1e-15)
+        assert np.allclose(batch.forces, single.forces, rtol=0, atol=1e-9)
+        assert np.array_equal(batch.states.shape, single.states.shape)
+    i = alone[0].labels.index("suspension_compression_m[RL]")
+    assert np.max(np.abs(alone[0].outputs[:, i] - plain[:, i])) > 1e-3, "the packers never mattered"
+    assert min(np.max(np.abs(a.outputs - alone[0].outputs)) for a in alone[1:]) > 1e-4

@@ -21,13 +21,13 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from aero_rig_nodes.physics.effects.on_car import CarEffect, CarEffectSimulator
+from aero_rig_nodes.physics.effects.on_car import CarEffect, CarEffectSimulator, run_together
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
 from ..measured import MeasuredDataError, MeasuredRecord
 from ..measured_car import LOADERS, CarInputs, car_inputs, model_outputs
 
-__all__ = ["ChannelResidual", "predict_car", "run_on", "channel_residuals"]
+__all__ = ["ChannelResidual", "predict_car", "run_on", "run_all_on", "channel_residuals"]
 
 
 @dataclass(frozen=True)
@@ -63,6 +63,17 @@ def run_on(sim: CarEffectSimulator, inputs: CarInputs, upto: int | None = None, 
     args = (inputs.road_m[:upto], None if loads is None else loads[:upto])
     kw = dict(start="static", road_vel_mps=None if vel is None else vel[:upto], outputs_at=inputs.outputs_at)
     return sim.run(*args, **kw) if variants is None else sim.run_variants(*args, variants, **kw)
+
+
+def run_all_on(sims: Sequence[CarEffectSimulator], inputs: CarInputs, upto: int | None = None,
+               loads: Sequence[NDArray[np.float64]] | None = None):
+    """``run_on`` of every simulator (with ``loads``: each driven by its own loader forces instead
+    of the record's), the cars that hold forces stepped together (``on_car.run_together``)."""
+    vel, own = inputs.road_vel_mps, inputs.loader_force_N
+    per_run = [own] * len(sims) if loads is None else list(loads)
+    runs = [(sim, None if f is None else f[:upto]) for sim, f in zip(sims, per_run)]
+    return run_together(runs, inputs.road_m[:upto], start="static", road_vel_mps=None if vel is None else vel[:upto],
+                        outputs_at=inputs.outputs_at)
 
 
 def channel_residuals(record: MeasuredRecord, predicted: dict[str, NDArray[np.float64]]) -> list[ChannelResidual]:

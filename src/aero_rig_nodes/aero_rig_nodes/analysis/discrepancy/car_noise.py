@@ -81,8 +81,8 @@ def load_noise_response(loader_force_N: NDArray[np.float64] | None, rate_hz: flo
                         nominal: NDArray[np.float64], sigma: NDArray[np.float64], part: NDArray[np.bool_]
                         ) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
     """(floor, bias, spread) of a car with nonlinear parts, by simulation (module docstring): ``respond(
-    loader_force_N)`` gives the record's channels (N, m) of the car driven with those loader
-    forces (N, n_loaders), ``nominal`` the same with the record's own; the floor over the samples
+    [loader_force_N, ...])`` gives the record's channels (N, m) of the car driven with each of those
+    loader forces (N, n_loaders), ``nominal`` the same with the record's own; the floor over the samples
     ``part`` (the held-out part it is used on: where the stops close decides what the noise
     does), the bias (N, m) at every sample, and the variance its held-out sum of squares adds to
     the white noise's (``sum_of_squares_variance``). Each loader's noise level is read from its column."""
@@ -91,9 +91,9 @@ def load_noise_response(loader_force_N: NDArray[np.float64] | None, rate_hz: flo
     levels = np.array([noise_sigma(col, rate_hz) for col in loader_force_N.T])
     rng = np.random.default_rng(SEED)
     floors, biases, spreads = [], [], []
-    for _ in range(REALISATIONS):
-        noise = levels * rng.standard_normal(loader_force_N.shape)
-        up, down = respond(loader_force_N + noise), respond(loader_force_N - noise)
+    noises = [levels * rng.standard_normal(loader_force_N.shape) for _ in range(REALISATIONS)]
+    runs = respond([loader_force_N + s * noise for noise in noises for s in (1.0, -1.0)])
+    for up, down in zip(runs[::2], runs[1::2]):
         linear = (0.5 * (up - down))[part]
         near_nyquist = np.array([noise_sigma(linear[:, j], rate_hz) for j in range(linear.shape[1])]) ** 2
         floors.append(1.0 + np.maximum(np.mean(linear ** 2, axis=0) - near_nyquist, 0.0) / sigma ** 2)

@@ -93,7 +93,8 @@ def _simulate(res: CarResidual, cand: Sequence[CarEffect], upto: int | None = No
 
 class _Fit:
     """The weighted residual of one candidate as a function of its free parameters, and its
-    Jacobian by forward differences, all variants in one batched run (``run_variants``)."""
+    Jacobian by forward differences, all variants in one batched run (``run_variants``, or cars
+    stepped together)."""
 
     def __init__(self, res: CarResidual, effect, where: str, free, fixed: Mapping[str, float]) -> None:
         self.res, self.effect, self.where, self.free, self.fixed = res, effect, where, free, dict(fixed)
@@ -102,9 +103,13 @@ class _Fit:
         self.n_fit = min(int(res.fit.sum()), int(round(FIT_WINDOW_S / res.dt)))
         # Held forces alone at the candidate's one corner: the variants go in one batch (at an
         # axle's two corners, least_squares' own differences: the batch kernel is one corner's).
-        self.batched = (effect.linear_terms(effect.defaults()) is None and where in res.config.corner_names
-                        and not res.config.nonlinear
+        held = effect.linear_terms(effect.defaults()) is None
+        self.batched = (held and where in res.config.corner_names and not res.config.nonlinear
                         and not any(ce.effect.linear_terms(ce.params) is None for ce in res.effects))
+        # Otherwise, where a trial holds forces (a run costs a Python loop), the variants are cars
+        # stepped together (``run_all``); a modal car's are cheap, least_squares' own differences.
+        self.together = not self.batched and (held or res.sim.holds)
+        self._last: tuple[np.ndarray, np.ndarray] | None = None
 
     def params(self, x: np.ndarray) -> dict[str, float]:
         return {**self.fixed, **{p.name: float(v) for p, v in zip(self.free, x)}}
@@ -119,22 +124,32 @@ class _Fit:
     def residual(self, x: np.ndarray, upto: int | None = None) -> np.ndarray:
         """The weighted residual of the record's first ``upto`` samples (all: None)."""
         try:
-            return self._weighted(_simulate(self.res, self.placed(x), upto))
+            r = self._weighted(_simulate(self.res, self.placed(x), upto))
         except PhysicsError:
             return np.full(self.res.w0[:upto].size, 1e6)      # a diverging car: far from the record
+        if upto == self.n_fit:
+            self._last = (np.array(x, float), r)              # least_squares asks the Jacobian where it just was
+        return r
 
     def jacobian(self, x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         steps = np.array([p.scale for p in self.free]) * 1e-3
         steps = np.where(x + steps <= hi, steps, -steps)
-        points = [x] + [x + np.eye(len(x))[i] * steps[i] for i in range(len(x))]
+        points = [x + np.eye(len(x))[i] * steps[i] for i in range(len(x))]
+        known = self._last is not None and np.array_equal(self._last[0], x)
+        if not known:
+            points.insert(0, x)
         res = self.res
         placed = self.placed(x)
-        sim = CarEffectSimulator(res.config, res.effects + list(placed), res.dt)
         try:
-            outs = res.run_variants(sim, [[self.params(p)] * len(placed) for p in points], upto=self.n_fit)
+            if self.batched:
+                sim = CarEffectSimulator(res.config, res.effects + list(placed), res.dt)
+                outs = res.run_variants(sim, [[self.params(p)] * len(placed) for p in points], upto=self.n_fit)
+            else:
+                outs = res.run_all([CarEffectSimulator(res.config, res.effects + list(self.placed(p)), res.dt)
+                                    for p in points], upto=self.n_fit)
         except PhysicsError:
             return np.zeros((self.n_fit * self.res.w0.shape[1], len(x)))
-        r = [self._weighted(res.channels_of(o)) for o in outs]
+        r = ([self._last[1]] if known else []) + [self._weighted(res.channels_of(o)) for o in outs]
         return np.column_stack([(r[i + 1] - r[0]) / steps[i] for i in range(len(x))])
 
 
@@ -148,7 +163,7 @@ def refine_car(res: CarResidual, cand: CarCandidate) -> RefinedCandidate:
     start = {**effect.defaults(), **cand.params}
     x0 = np.clip([start[p.name] for p in free], lo, hi)
     fit = _Fit(res, effect, cand.where, free, {k: v for k, v in start.items() if k not in {p.name for p in free}})
-    jac = (lambda x: fit.jacobian(x, lo, hi)) if fit.batched else "2-point"
+    jac = (lambda x: fit.jacobian(x, lo, hi)) if fit.batched or fit.together else "2-point"
     # The fit part is the record's beginning: a trial simulates only that far.
     sol = optimize.least_squares(lambda x: fit.residual(x, fit.n_fit), x0, jac=jac, bounds=(lo, hi),
                                  x_scale=np.array([p.scale for p in free]), max_nfev=MAX_EVALUATIONS, ftol=FIT_TOLERANCE,

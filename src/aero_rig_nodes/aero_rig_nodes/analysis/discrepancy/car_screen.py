@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from typing import Mapping
+from typing import Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -49,13 +49,13 @@ from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
 from ..measured import MeasuredRecord
 from ..measured_car import car_inputs, model_outputs
-from .car import run_on
+from .car import run_all_on, run_on
 from .car_noise import load_noise_response, noise_floor
 from .residual import noise_sigma
 from .screen import force_matrix, screen_points
 
 __all__ = ["PlacedTerm", "CarCandidate", "CarResidual", "Explained", "SENSOR_FAULTS", "screen_car", "sensor_model",
-           "term_response", "min_gain", "FIT_FRACTION", "FIT_WINDOW_S", "NOT_ON_THE_CAR"]
+           "term_response", "term_responses", "min_gain", "FIT_FRACTION", "FIT_WINDOW_S", "NOT_ON_THE_CAR"]
 
 FIT_FRACTION = 0.7
 # A fit's trials simulate at most this much of the fit part (the one-corner loop fits 8 s):
@@ -168,9 +168,10 @@ class CarResidual:
         self.w0 = residual / self.sigma
         self._responses: dict[str, ModalSimulator] = {}
 
-    def _with_loads(self, loader_force_N: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The record's channels of this car driven with other loader forces."""
-        return self.channels_of(run_on(self.sim, self.inputs._replace(loader_force_N=loader_force_N)))
+    def _with_loads(self, loader_forces: Sequence[NDArray[np.float64]]) -> list[NDArray[np.float64]]:
+        """The record's channels of this car driven with each of other loader forces (together)."""
+        return [self.channels_of(r) for r in run_all_on([self.sim] * len(loader_forces), self.inputs,
+                                                          loads=loader_forces)]
 
     def _raw_channels(self, result) -> NDArray[np.float64]:
         out = np.array(result.outputs[:, self.rows])
@@ -196,6 +197,10 @@ class CarResidual:
     def run(self, sim: CarEffectSimulator, upto: int | None = None):
         """``sim`` on this record's inputs (its first ``upto`` samples), as the nominal ran."""
         return run_on(sim, self.inputs, upto)
+
+    def run_all(self, sims: Sequence[CarEffectSimulator], upto: int | None = None):
+        """Every simulator on this record's inputs, as the nominal ran, stepped together where they hold."""
+        return run_all_on(sims, self.inputs, upto)
 
     def run_variants(self, sim: CarEffectSimulator, variants, upto: int | None = None):
         return run_on(sim, self.inputs, upto, variants)
@@ -307,9 +312,16 @@ def term_response(res: CarResidual, name: str, where: str, value: float, upto: i
                   ) -> NDArray[np.float64]:
     """The weighted channels of the car with a car term at ``value``, minus the nominal's (the
     record's first ``upto`` samples)."""
-    sim = CarEffectSimulator(apply_car_term(res.config, name, where, value), res.effects, res.dt)
-    model = res.channels_of(res.run(sim, upto))
-    return (model - res.base[:len(model)]) / res.sigma
+    return term_responses(res, [(name, where, value)], upto)[0]
+
+
+def term_responses(res: CarResidual, changes: Sequence[tuple[str, str, float]], upto: int | None = None
+                   ) -> list[NDArray[np.float64]]:
+    """``term_response`` of each (name, where, value), the cars stepped together where they hold forces."""
+    sims = [CarEffectSimulator(apply_car_term(res.config, name, where, value), res.effects, res.dt)
+            for name, where, value in changes]
+    models = [res.channels_of(r) for r in res.run_all(sims, upto)]
+    return [(model - res.base[:len(model)]) / res.sigma for model in models]
 
 
 def _grid_leaders(res: CarResidual, term, where: str, theta: float) -> list[float]:
@@ -325,26 +337,29 @@ def _grid_leaders(res: CarResidual, term, where: str, theta: float) -> list[floa
         return [theta, *term.grid]
     n = min(int(res.fit.sum()), int(round(FIT_WINDOW_S / res.dt)))
     w = res.w0[:n]
-    best = max(term.grid, key=lambda v: -float(np.sum((w - term_response(res, term.name, where, v, n)) ** 2)))
+    grid = term_responses(res, [(term.name, where, v) for v in term.grid], n)
+    best = max(zip(term.grid, grid), key=lambda vr: -float(np.sum((w - vr[1]) ** 2)))[0]
     return [theta, best]
 
 
 def _screen_car_terms(res: CarResidual) -> list[CarCandidate]:
     rows = []
     n_hold = int(res.hold.sum()) * res.w0.shape[1]
-    for term in CAR_TERMS.values():
-        h = TERM_STEPS * term.scale
-        for where in car_term_places(res.config, term):
-            sens = term_response(res, term.name, where, h) / h
-            a, b = sens[res.fit].ravel(), res.w0[res.fit].ravel()
-            theta = float(np.clip(a @ b / (a @ a), term.lower, term.upper))
-            gain = lambda m, r: float(np.sum(res.w0[m] ** 2) - np.sum((res.w0[m] - r[m]) ** 2))  # noqa: E731
-            tries = [(theta, theta * sens)]
-            if term.grid:    # the term's own grid, and the linearised fit, simulated exactly: the best on the fit part
-                tries = [(v, term_response(res, term.name, where, v)) for v in _grid_leaders(res, term, where, theta)]
-            theta, resp = max(tries, key=lambda t: gain(res.fit, t[1]))
-            rows.append(CarCandidate(term.name, where, {term.parameter: theta}, gain(res.fit, resp),
-                                     gain(res.hold, resp), gain(res.hold, resp) >= min_gain(n_hold)))
+    places = [(term, where) for term in CAR_TERMS.values() for where in car_term_places(res.config, term)]
+    steps = [TERM_STEPS * term.scale for term, _ in places]
+    sensitivities = term_responses(res, [(term.name, where, h) for (term, where), h in zip(places, steps)])
+    for (term, where), h, resp_h in zip(places, steps, sensitivities):
+        sens = resp_h / h
+        a, b = sens[res.fit].ravel(), res.w0[res.fit].ravel()
+        theta = float(np.clip(a @ b / (a @ a), term.lower, term.upper))
+        gain = lambda m, r: float(np.sum(res.w0[m] ** 2) - np.sum((res.w0[m] - r[m]) ** 2))  # noqa: E731
+        tries = [(theta, theta * sens)]
+        if term.grid:    # the term's own grid, and the linearised fit, simulated exactly: the best on the fit part
+            values = _grid_leaders(res, term, where, theta)
+            tries = list(zip(values, term_responses(res, [(term.name, where, v) for v in values])))
+        theta, resp = max(tries, key=lambda t: gain(res.fit, t[1]))
+        rows.append(CarCandidate(term.name, where, {term.parameter: theta}, gain(res.fit, resp),
+                                 gain(res.hold, resp), gain(res.hold, resp) >= min_gain(n_hold)))
     return rows
 
 

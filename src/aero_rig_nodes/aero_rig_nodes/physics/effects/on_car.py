@@ -20,8 +20,10 @@ with the posts at zero and no loader force. States are deviations from it, the l
 inputs are the loaders' whole forces (positive down, their mean included), so an effect's
 signals (a bump stop's gap, a friction's velocity) are taken from that zero.
 
-Cost: the nonlinear forces step in a Python loop (about 10 us a sub-step with two effects
-here), the linear response modally; without a nonlinear effect a run is modal only.
+Cost: the held forces step in a Python loop (``car_stepping``: about 9 us a sub-step for the
+F4's own parts, about 15 us with one or two effects: ``tests/bench/bench_car_stepping.py``), the linear response modally; without a nonlinear
+effect a run is modal only. Cars that hold the same forces step together (``run_together``:
+16 cars cost about three of one).
 """
 
 from __future__ import annotations
@@ -43,10 +45,12 @@ from .corner_terms import CORNER_SIGNALS, fold_gains, force_columns, signal_rows
 from .holds import sample_road_velocity
 from .own_parts import own_parts
 from .simulate import substeps_for_mass
+from .car_stepping import CarMaps, EffectPlan, step_cars
 from .stepping import held_forces
 from .stiction import refuse_stick_slip
 
 __all__ = ["CarEffect", "place_effect", "CarEffectSimulator", "CarSimResult", "car_with_effects", "car_substeps",
+           "run_together", "MAX_TOGETHER",
            "CAR_STIFFNESS_STEP", "CAR_DAMPING_STEP", "CAR_MAX_SUBSTEPS"]
 
 # omega h per sub-step for a held stiffness on a wheel (the one-corner rule's 0.3 is too coarse
@@ -269,8 +273,7 @@ class CarEffectSimulator:
         if len(corners) == 1 and self.own is None:
             forces = self._one_corner_forces(u, x0, corners.pop(), [[dict(ce.params) for ce in self.nonlinear]])[0]
             return self._result(u, x0, forces, left)
-        forces, states = self._held_forces(u, x0)          # (N * ns, 5 * n_corners), (N, n_x)
-        return self._result(u, x0, forces, left, states)
+        return self._stepped([self], [u], [x0], left)[0]
 
     def run_variants(self, road_m: ArrayLike, loader_force_N: ArrayLike | None,
                      variants: Sequence[Sequence[Mapping[str, float]]], *, start: str = "rest",
@@ -306,26 +309,22 @@ class CarEffectSimulator:
         return rest
 
     def _result(self, u: NDArray[np.float64], x0: NDArray[np.float64], forces: NDArray[np.float64],
-                left: bool = False, states: NDArray[np.float64] | None = None) -> CarSimResult:
-        """The outputs at t_k: from ``states`` (x at t_k, as stepped) or the forces held over
-        every sub-step (re-run modally)."""
+                left: bool = False) -> CarSimResult:
+        """The outputs at t_k with the forces held over every sub-step (re-run modally)."""
         ns = self.substeps
         u_all = np.hstack([np.repeat(u, ns, axis=0), forces])
-        if states is None:
-            y = np.array(ModalSimulator(self._ad, self._bd, self.sysc.C, self.sysc.D).run(u_all, x0)[::ns])
-        else:
-            y = states @ np.asarray(self.sysc.C).T + u_all[::ns] @ np.asarray(self.sysc.D).T
+        y = np.array(ModalSimulator(self._ad, self._bd, self.sysc.C, self.sysc.D).run(u_all, x0)[::ns])
         main = [self._main_column(ce) for ce in self.nonlinear]
         held = np.hstack([u, forces[ns - 1::ns]])      # what was held over the last sub-step before t_k+1
         return CarSimResult(_left_limits(y, held, np.asarray(self.sysc.D), left, self._rest(u), u_all[::ns]),
-                            self.labels, forces[::ns][:, main], ns, states)
+                            self.labels, forces[::ns][:, main], ns)
 
     def _main_column(self, ce: CarEffect) -> int:
         return self.config.corner_names.index(ce.corner) * len(FORCE_FIELDS) + FORCE_FIELDS.index(ce.effect.acts_on[0])
 
     def _one_corner_forces(self, u: NDArray[np.float64], x0: NDArray[np.float64], corner: str,
                            variants: Sequence[Sequence[Mapping[str, float]]]) -> list[NDArray[np.float64]]:
-        """``_held_forces`` (per variant) for effects that all sit at one corner, by the one-corner simulator's
+        """The held forces (per variant) of effects that all sit at one corner, by the one-corner simulator's
         kernel (``stepping.held_forces``: quiet stretches skipped, the same held-force scheme):
         in coordinates whose first four are that corner's signals, the road's response modal."""
         from scipy.linalg import null_space
@@ -354,23 +353,12 @@ class CarEffectSimulator:
             out.append(forces)
         return out
 
-    def _held_forces(self, u: NDArray[np.float64], x0: NDArray[np.float64]
-                     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The forces of every sub-step and the states at t_k: x(k+1) = Ad x(k) + Bu u(k) + Bf f(x(k), u(k)),
-        f the effects' forces, held over the sub-step; the car's own nonlinear parts
-        (``own_parts``: hinges, one product each way) ramp over it instead, from their value at
-        its start to their value at the predicted end (first-order hold, one predictor-corrector
-        pass: second order where a part's force is smooth, so its damper curves need no finer
-        sub-steps than the plant's rule for the continuous car's accuracy).
-
-        Only the force columns used are stepped; the effects see numpy scalars (an overflowing
-        force is inf with a warning, as on arrays, then refused below)."""
-        ns, nd, cfg = self.substeps, self._n_drive, self.config
+    def _pieces(self, u: NDArray[np.float64]) -> dict:
+        """This car's part of a batch's fused maps (``car_stepping.CarMaps``, unstacked) on the
+        inputs ``u`` (N, n_u), its effects' plan (parameters of this car) and the force columns used."""
+        nd, cfg, own = self._n_drive, self.config, self.own
         labels, inputs = list(self.labels), list(self.sysc.input_labels)
         c = np.asarray(self.sysc.C)
-        u_sub = np.repeat(u, ns, axis=0)
-        drive = u_sub @ self._bd[:, :nd].T
-        own = self.own
         used: list[int] = list(own.columns) if own else []
         plan = []
         for ce in self.nonlinear:
@@ -383,41 +371,59 @@ class CarEffectSimulator:
                         used.append(col)
                     slots.append((FORCE_FIELDS.index(field_name), used.index(col), sign))
             road_i = inputs.index(f"road_m[{ce.corner}]"), inputs.index(f"road_vel_mps[{ce.corner}]")
-            plan.append((ce.effect, dict(ce.params), road_i, slots))
-        rows = np.vstack([signal_rows_of(c, labels, ce) for ce in self.nonlinear] or [np.zeros((0, c.shape[1]))])
-        bf = self._bd[:, nd:][:, used]
-        held = np.zeros((len(drive), len(used)))
-        if own:   # the hinges' drive part at every sub-step at once; their state part in the loop
-            n_own, hinge_rows, hinge_u = len(own.columns), own.rows_x, u_sub @ own.rows_u.T - own.offset
-            own_bf, own_ramp = (m @ own.weight for m in self._own_holds())
-        states = np.empty((len(u), x0.size))
-        ad, x, f64 = self._ad, x0.copy(), np.float64
-        for k in range(len(drive)):
-            if k % ns == 0:
-                states[k // ns] = x
-            f = held[k]
-            step = ad @ x + drive[k]
-            if plan:
-                sig = (rows @ x).tolist()
-                extra = np.zeros(len(used))
-                for e, (effect, p, (ri, vi), slots) in enumerate(plan):
-                    sd, ud, sv, uv = sig[4 * e:4 * e + 4]
-                    out = effect.force(Signals(f64(sd), f64(ud), f64(sv), f64(uv), u_sub[k, ri], u_sub[k, vi]), p)
-                    for field_i, slot, sign in slots:
-                        extra[slot] += sign * out[field_i]
-                f += extra
-                step += bf @ extra
-            if own:                 # predict the end with the start's forces, then ramp to the end's
-                hinges = np.maximum(hinge_rows @ x + hinge_u[k], 0.0)
-                f[:n_own] += own.weight @ hinges     # beside any effect force in the same column
-                step += own_bf @ hinges
-                step += own_ramp @ (np.maximum(hinge_rows @ step + hinge_u[k], 0.0) - hinges)
-            x = step
-        if not np.all(np.isfinite(held)):
+            plan.append(EffectPlan(ce.effect, dict(ce.params), road_i, tuple(slots)))
+        n = self._ad.shape[0]
+        rows = np.vstack([signal_rows_of(c, labels, ce) for ce in self.nonlinear] or [np.zeros((0, n))])
+        drive = u @ self._bd[:, :nd].T
+        be = self._bd[:, nd:][:, used]
+        if own:
+            hx, hu = own.rows_x, u @ own.rows_u.T - own.offset
+            bh, br = (m @ own.weight for m in self._own_holds())
+        else:
+            hx, hu, bh, br = np.zeros((0, n)), np.zeros((len(u), 0)), np.zeros((n, 0)), np.zeros((n, 0))
+        return dict(g=np.vstack([self._ad, rows, hx, hx @ self._ad]),
+                    pre=np.hstack([drive, np.zeros((len(u), rows.shape[0])), hu, drive @ hx.T + hu]),
+                    inputs=u, be=be, hbe=hx @ be, hbh=hx @ bh, b2=np.hstack([bh - br, br]),
+                    plan=plan, used=used)
+
+    def _batch_key(self) -> tuple:
+        """What cars stepped together must share: sub-steps, effects (and where), own hinges."""
+        own = None if self.own is None else (self.own.columns, self.own.rows_x.shape)
+        return (self.substeps, tuple((ce.effect.name, ce.signed_corners) for ce in self.nonlinear), own,
+                self._ad.shape)
+
+    def _stepped(self, cars: Sequence["CarEffectSimulator"], us: Sequence[NDArray[np.float64]],
+                 x0s: Sequence[NDArray[np.float64]], left: bool) -> list[CarSimResult]:
+        """``cars`` (this one first, each ``_batch_key`` equal) stepped together (``car_stepping``)."""
+        pieces = [car._pieces(u) for car, u in zip(cars, us)]
+        one = len(cars) == 1
+        maps = CarMaps(*(np.stack([p[k] for p in pieces], axis=1 if k in ("pre", "inputs") else 0)
+                         for k in ("g", "pre", "inputs", "be", "hbe", "hbh", "b2")),
+                       n_signals=4 * len(self.nonlinear))
+        plan = [EffectPlan(e.effect, e.params if one else
+                           {k: np.array([p["plan"][i].params[k] for p in pieces]) for k in e.params},
+                           e.road_columns, e.slots) for i, e in enumerate(pieces[0]["plan"])]
+        states, held, hinges = step_cars(maps, plan, np.stack(x0s), self.substeps)
+        if not (np.all(np.isfinite(states)) and np.all(np.isfinite(held))):
             raise PhysicsError("the effects' forces diverged (a NaN or inf): the car with these effects is unstable")
-        forces = np.zeros((len(drive), len(FORCE_FIELDS) * cfg.n_corners))
-        forces[:, used] = held
-        return forces, states
+        used, out = pieces[0]["used"], []
+        for k, (car, u) in enumerate(zip(cars, us)):
+            f = np.zeros((len(u), 2, len(FORCE_FIELDS) * car.config.n_corners))
+            f[:, :, used] = held[:, :, k]
+            if car.own is not None:
+                f[:, :, list(car.own.columns)] += hinges[:, :, k] @ car.own.weight.T
+            out.append(car._stepped_result(u, states[:, k], f[:, 0], f[:, 1], left))
+        return out
+
+    def _stepped_result(self, u: NDArray[np.float64], states: NDArray[np.float64], first: NDArray[np.float64],
+                        last: NDArray[np.float64], left: bool) -> CarSimResult:
+        """The outputs at t_k from the states and the forces of each sample's first and last sub-steps."""
+        d = np.asarray(self.sysc.D)
+        at_sample = np.hstack([u, first])
+        y = states @ np.asarray(self.sysc.C).T + at_sample @ d.T
+        main = [self._main_column(ce) for ce in self.nonlinear]
+        return CarSimResult(_left_limits(y, np.hstack([u, last]), d, left, self._rest(u), at_sample),
+                            self.labels, first[:, main], self.substeps, states)
 
     def engagement(self, result: CarSimResult, road_m: ArrayLike, loader_force_N: ArrayLike | None = None,
                    road_vel_mps: ArrayLike | None = None) -> NDArray[np.float64] | None:
@@ -455,6 +461,41 @@ class CarEffectSimulator:
         h = self.dt_s / self.substeps
         _, b0, b1 = discretise_exact(self.sysc.A, np.asarray(self.sysc.B)[:, cols], h, "foh")
         return b0 + b1, b1
+
+
+MAX_TOGETHER = 16   # cars per batch: a sub-step's stacked products grow with it (25: ~4x one car's)
+
+
+def run_together(runs: Sequence[tuple[CarEffectSimulator, ArrayLike | None]], road_m: ArrayLike, *,
+                 start: str = "rest", road_vel_mps: ArrayLike | None = None,
+                 outputs_at: str = "sample") -> list[CarSimResult]:
+    """``CarEffectSimulator.run`` of each (simulator, its loader forces) on the same posts, the cars
+    that hold forces stepped together (``car_stepping``: the same effects at the same places and
+    the same own parts, each with its own matrices, parameters and loads), at most
+    ``MAX_TOGETHER`` at a time; the rest, and a car alone, by its own ``run``. A car stepped in a
+    batch and alone agree to rounding (~1e-15 of its outputs)."""
+    if outputs_at not in ("sample", "previous"):
+        raise ParameterError(f"outputs_at = {outputs_at!r}: must be 'sample' or 'previous'")
+    out: list[CarSimResult | None] = [None] * len(runs)
+    groups: dict[tuple, list[int]] = {}
+    for i, (sim, _) in enumerate(runs):
+        if sim.holds:
+            groups.setdefault(sim._batch_key(), []).append(i)
+    for members in groups.values():
+        for at in range(0, len(members), MAX_TOGETHER):
+            batch = members[at:at + MAX_TOGETHER]
+            if len(batch) < 2:
+                continue
+            cars = [runs[i][0] for i in batch]
+            prepared = [car._prepare(road_m, runs[i][1], start, road_vel_mps) for car, i in zip(cars, batch)]
+            results = cars[0]._stepped(cars, [u for u, _ in prepared], [x0 for _, x0 in prepared],
+                                       outputs_at == "previous")
+            for i, result in zip(batch, results):
+                out[i] = result
+    for i, (sim, loads) in enumerate(runs):
+        if out[i] is None:
+            out[i] = sim.run(road_m, loads, start=start, road_vel_mps=road_vel_mps, outputs_at=outputs_at)
+    return out
 
 
 def signal_rows_of(c: NDArray[np.float64], labels: Sequence[str], ce: CarEffect) -> NDArray[np.float64]:
