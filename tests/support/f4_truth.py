@@ -13,6 +13,8 @@ convention).
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from aero_rig_nodes.physics.vehicle import CarParams
@@ -122,10 +124,14 @@ class F4Equations:
 
     def corner_heights(self, q):
         """The body at the four corners (the rear ones roll with the rear half when it twists)."""
-        h = self.heights(q, self.x, self.y)
+        h = q[0] - self.x * q[1] + self.y * q[2]
         if self.torsion is not None:
-            h = h + np.array([0.0, 0.0, 1.0, 1.0]) * self.y * (q[7] - q[2])
+            h = h + self._rear_y * (q[7] - q[2])
         return h
+
+    @functools.cached_property
+    def _rear_y(self):
+        return np.array([0.0, 0.0, 1.0, 1.0]) * self.y
 
     def suspension_force(self, q, v):
         """Up on the body, down on the wheel, per corner [N]; and the compressions."""
@@ -135,18 +141,20 @@ class F4Equations:
         if self.own is not None:
             _, gap, rate, _ = self.own
             f = f + rate * np.maximum(s - gap, 0.0)
+        s_, sv_ = s.tolist(), sv.tolist()      # the per-corner terms on floats (the same arithmetic, faster)
+        extra = [0.0, 0.0, 0.0, 0.0]
         for axle, (left, right, kb) in enumerate(self.bar):
-            d = s[left] - s[right]
+            d = s_[left] - s_[right]
             if axle == self.lash[0]:
                 d = d - min(max(d, -self.lash[1]), self.lash[1])   # the bar's twist beyond its lash
-            f[left] += kb * d
-            f[right] -= kb * d
+            extra[left] += kb * d
+            extra[right] -= kb * d
         i, gap, rate = self.bump             # i: a corner, or a tuple of them (an axle's packers)
-        for c in np.atleast_1d(i):
-            f[c] += rate * max(s[c] - gap, 0.0)
+        for c in (i if isinstance(i, tuple) else (i,)):
+            extra[c] += rate * max(s_[c] - gap, 0.0)
         j, knee, drop = self.knee
-        f[j] -= drop * max(abs(sv[j]) - knee, 0.0) * np.sign(sv[j])
-        return f, s
+        extra[j] -= drop * max(abs(sv_[j]) - knee, 0.0) * (1.0 if sv_[j] > 0 else -1.0 if sv_[j] < 0 else 0.0)
+        return f + extra, s
 
     def tyre_force(self, state, road, road_vel):
         """Up on the wheel, the change from the zero; with ``own_nonlinear`` the tyre cannot pull
@@ -162,7 +170,9 @@ class F4Equations:
         q, v = state[:nq], state[nq:]
         f, _ = self.suspension_force(q, v)
         tyre = self.tyre_force(state, road, road_vel)
-        acc = np.empty(nq)
+        out = np.empty(2 * nq)
+        out[:nq] = v
+        acc = out[nq:]
         acc[0] = (f.sum() - loads.sum()) / self.m
         acc[1] = ((-self.x * f).sum() + (self.loader_x * loads).sum()) / self.iyy
         roll = self.y * f
@@ -174,7 +184,7 @@ class F4Equations:
             acc[2] = (roll[:2].sum() - loader_roll[:2].sum() - twist) / (self.front_share * self.ixx)
             acc[7] = (roll[2:].sum() - loader_roll[2:].sum() + twist) / ((1.0 - self.front_share) * self.ixx)
         acc[3:7] = (-f + tyre) / self.mu
-        return np.concatenate([v, acc])
+        return out
 
     def static_state(self, road, loads):
         """At rest under constant inputs: the forces balance (solved by Newton on the rates,
