@@ -18,7 +18,10 @@ t0=$SECONDS
 python -m pytest -n "$workers" --dist loadgroup -m "not realtime" --junitxml="$out/parallel.xml" -o junit_family=xunit1
 first=$?
 t1=$SECONDS
-python -m pytest -m realtime --junitxml="$out/realtime.xml" -o junit_family=xunit1
+# Only the files that mark a test real-time are collected again (the whole suite's collection
+# costs ~8 s; a marker set any other way than pytest.mark.realtime would be missed here).
+mapfile -t realtime_files < <(grep -rl --include='test_*.py' 'mark\.realtime' tests)
+python -m pytest -m realtime --junitxml="$out/realtime.xml" -o junit_family=xunit1 "${realtime_files[@]}"
 second=$?
 echo "[rig] suite: parallel part $((t1 - t0)) s on $workers workers, real-time part $((SECONDS - t1)) s, total $((SECONDS - t0)) s" >&2
 python tests/support/slowest.py "$out/parallel.xml" "$out/realtime.xml" --top 20
