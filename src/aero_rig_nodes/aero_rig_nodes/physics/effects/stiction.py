@@ -167,8 +167,13 @@ class Contacts:
     def solve(self, v_free: list[float], gains: list[list[float]]) -> list[float]:
         """The contacts' forces over the step, given their velocities at its end without them."""
         n = len(self.columns)
-        held = [0.0] * n
         stuck = self.stuck
+        if n == 1:              # one contact (the usual case): no sweeps, the same arithmetic
+            bound = self.bounds[0][1] if stuck[0] else self.bounds[0][0]
+            need = -v_free[0] / gains[0][0]
+            stuck[0] = abs(need) <= bound
+            return [min(max(need, -bound), bound)]
+        held = [0.0] * n
         bound = [self.bounds[i][1] if stuck[i] else self.bounds[i][0] for i in range(n)]
         for _ in range(self._sweeps):
             for i in range(n):
