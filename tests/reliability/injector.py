@@ -38,7 +38,7 @@ def main(kind: str) -> int:
         return 1
     run_id = seen[-1].run_id
     target = {"chassis_seq": progress, "post_corner": post, "post_seq": post, "air_speed": speed}[kind]
-    _wait_matched(node, target, end)
+    _wait_matched(node, target, CONSUMER[kind], end)
     time.sleep(0.3)  # the readers' side of the match settles a little after the writer's
     for _ in range(5):
         if kind == "chassis_seq":     # a plant tick no plant can have reached
@@ -57,16 +57,24 @@ def main(kind: str) -> int:
     return 0
 
 
-def _wait_matched(node, publisher, end: float) -> None:
-    """Spin until the publisher is matched with every reader of its topic the graph shows.
+# The rig node that must take each stray (the part of its name every rig's node of that kind has).
+CONSUMER = {"chassis_seq": "road_post", "post_corner": "plant", "post_seq": "plant", "air_speed": "aero_load"}
+
+
+def _wait_matched(node, publisher, consumer: str, end: float) -> None:
+    """Spin until the graph shows a reader of the rig node ``consumer`` on the publisher's topic
+    and the publisher is matched with every reader the graph shows.
 
     On a loaded machine discovery can lag the rig's start by seconds: a stray sent before
-    the plant has matched this writer never reaches it, and the row would test nothing.
+    the plant has matched this writer never reaches it, and the row would test nothing (once:
+    only the recorder had matched, and the run failed on the recorder's count, not the plant's
+    rejection). Every reader counts, not just any: the recorder's too.
     """
     topic = publisher.topic_name
     while time.monotonic() < end:
-        readers = node.count_subscribers(topic)
-        if readers and publisher.get_subscription_count() >= readers:
+        readers = node.get_subscriptions_info_by_topic(topic)
+        if (any(consumer in info.node_name for info in readers)
+                and publisher.get_subscription_count() >= len(readers)):
             return
         rclpy.spin_once(node, timeout_sec=0.05)
 
