@@ -1,6 +1,6 @@
 """A stray on a running rig's topics: what a wrong node, a test tool or a second rig might send.
 
-    python injector.py chassis_seq|post_corner|post_seq|air_speed|ticks:N
+    python injector.py chassis_seq|post_corner|post_seq|air_speed|corner_repeat|corner_future|ticks:N
 
 Learns the run's id from ``run_control`` (latched), waits for RUN, sends one kind of bad
 message a few times, exits 0 (1 if no run was found within 30 s). For the fault-injection
@@ -15,7 +15,7 @@ import sys
 import time
 
 import rclpy
-from aero_rig_msgs.msg import ChassisState, PostState, RunControl
+from aero_rig_msgs.msg import ChassisState, CornerState, PostState, RunControl
 from std_msgs.msg import Float64
 
 from aero_rig_nodes.nodes.supervision import RUN_CONTROL_QOS
@@ -31,13 +31,15 @@ def main(kind: str) -> int:
     progress = node.create_publisher(ChassisState, "plant_progress", 10)
     post = node.create_publisher(PostState, "post_state", 10)
     speed = node.create_publisher(Float64, "air_speed", 10)
+    corner = node.create_publisher(CornerState, "corner_state", 10)
     end = time.monotonic() + 30
     while not (seen and seen[-1].state == RunControl.STATE_RUN) and time.monotonic() < end:
         rclpy.spin_once(node, timeout_sec=0.05)
     if not seen:
         return 1
     run_id = seen[-1].run_id
-    target = {"chassis_seq": progress, "post_corner": post, "post_seq": post, "air_speed": speed}[kind]
+    target = {"chassis_seq": progress, "post_corner": post, "post_seq": post, "air_speed": speed,
+              "corner_repeat": corner, "corner_future": corner}[kind]
     _wait_matched(node, target, CONSUMER[kind], end)
     time.sleep(0.3)  # the readers' side of the match settles a little after the writer's
     for _ in range(5):
@@ -50,6 +52,10 @@ def main(kind: str) -> int:
                 post.publish(PostState(seq=k, run_id=run_id, corner=0, displacement_m=0.0))
         elif kind == "air_speed":     # a speed no car on this rig can have
             speed.publish(Float64(data=1e300 if _ % 2 else math.inf))
+        elif kind == "corner_repeat":  # the plant's first tick again, absurd values: only the recorder reads it
+            corner.publish(CornerState(seq=0, run_id=run_id, corner=0, sprung_disp_m=1.0, tire_load_change_n=99999.0))
+        elif kind == "corner_future":  # a tick far beyond any plan
+            corner.publish(CornerState(seq=10**15, run_id=run_id, corner=0, sprung_disp_m=1.0))
         rclpy.spin_once(node, timeout_sec=0.1)
     time.sleep(0.5)
     node.destroy_node()
@@ -58,7 +64,8 @@ def main(kind: str) -> int:
 
 
 # The rig node that must take each stray (the part of its name every rig's node of that kind has).
-CONSUMER = {"chassis_seq": "road_post", "post_corner": "plant", "post_seq": "plant", "air_speed": "aero_load"}
+CONSUMER = {"chassis_seq": "road_post", "post_corner": "plant", "post_seq": "plant", "air_speed": "aero_load",
+            "corner_repeat": "bag_logger", "corner_future": "bag_logger"}
 
 
 def _wait_matched(node, publisher, consumer: str, end: float) -> None:

@@ -127,6 +127,12 @@ ROWS = [
     Row("stray post_state of another corner", _injected, "input rejected", post=STRAY, inject="post_corner"),
     Row("flood of post_state from the future", _injected, "input rejected", post=STRAY, inject="post_seq"),
     Row("air speed 1e300 and inf on air_speed", _injected, "input rejected", post=STRAY, inject="air_speed"),
+    # Strays only the recorder reads (corner_state): stored as they came, and the run fails
+    # naming them (it passed with them in the bag; a huge seq was "lost 999,999,999,990,200").
+    Row("stray corner_state repeating tick 0 (only the recorder reads it)", _injected, "stray messages",
+        post=STRAY, inject="corner_repeat"),
+    Row("stray corner_state with seq 10^15", _injected, "stray messages with this run's id that no rig node sent",
+        post=STRAY, inject="corner_future"),
 ]
 
 

@@ -101,6 +101,10 @@ def test_param_set_of_the_air_speed_takes_effect(running, ros_context):
     assert ros2("param", "get", "/aero_load", "wing.air_speed_mps").stdout.strip() == "Double value is: 40.0"
     bad = ros2("param", "set", "/aero_load", "wing.air_speed_mps", "-3")
     assert bad.returncode == 1 and "Setting parameter failed" in bad.stdout
+    # YAML 1.1 reads 1.0e30 as a string: it is a number for a double, refused for its range, not its type.
+    huge = ros2("param", "set", "/aero_load", "wing.air_speed_mps", "1.0e30")
+    assert huge.returncode == 1 and "Setting parameter failed" in huge.stdout, huge.stdout + huge.stderr
+    assert "str" not in huge.stdout and "type" not in huge.stdout, huge.stdout
 
 
 def test_param_dump_is_a_params_file(running):

@@ -89,7 +89,8 @@ def plan(args: argparse.Namespace, run_id: int, params_file: str) -> list[NodePr
     extra = {"post": [f"timing:={args.timing}", "wait_for_start:=true"] + args.post + segments,
              "plant": [f"timing:={args.timing}", "wait_for_start:=true", f"aero_model:={args.aero_model}"]
              + args.plant, "loader": [f"aero_model:={args.aero_model}"] + test + args.aero,
-             "logger": [f"output_dir:={args.bag}", f"params_file:={Path(params_file).resolve()}"]}
+             "logger": [f"output_dir:={args.bag}", f"params_file:={Path(params_file).resolve()}",
+                        f"timing:={args.timing}"]}
     nodes = []
     for spec in rig_layout(args.rig, aero=not args.no_aero, logger=bool(args.bag)):
         fixed = [f"{k}:={_value(v)}" for k, v in spec.params.items()]

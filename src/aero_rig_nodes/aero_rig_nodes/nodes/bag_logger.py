@@ -104,6 +104,8 @@ class BagLogger(RigNode):
     def __init__(self, node_name: str = "bag_logger", **overrides) -> None:
         super().__init__(node_name, **overrides)
         p = self.settings
+        if p["timing"] not in ("lockstep", "realtime"):
+            raise ValueError(f"parameter timing = {p['timing']!r}: must be 'lockstep' or 'realtime'")
         if p["compression"] not in COMPRESSIONS:
             raise NodeConfigError(f"parameter compression = {p['compression']!r}: must be one of "
                                   f"{' | '.join(COMPRESSIONS)}")
@@ -127,6 +129,7 @@ class BagLogger(RigNode):
         self.seqs = SeqTracker()
         self.sent_counts: dict[tuple[str, str], int] = {}  # (topic, node) -> messages the node sent
         self.foreign = 0
+        self.strays: dict[str, int] = {}   # topic -> tick messages with this run's id no rig node can have sent
         self.run_summary: RunSummary | None = None   # the supervisor's, completed at the stop
         self.final_summary: RunSummary | None = None
         self._checks: dict[str, tuple] = {}          # topic -> (layout, id field) or "event"
@@ -230,7 +233,12 @@ class BagLogger(RigNode):
         if view.run_id != self.run.run_id:
             self.foreign += 1
             return False
-        self.seqs.see(topic, getattr(view, id_field) if id_field else 0, view.seq)
+        key = getattr(view, id_field) if id_field else 0
+        if self.seqs.is_stray(topic, key, view.seq, int(self.run.ticks_planned),
+                              realtime=self.settings["timing"] == "realtime"):
+            self.strays[topic] = self.strays.get(topic, 0) + 1    # recorded as it came, not followed
+            return True
+        self.seqs.see(topic, key, view.seq)
         return True
 
     def _take_summary(self, text: str) -> None:
@@ -283,7 +291,8 @@ class BagLogger(RigNode):
         if self.foreign:
             summary.foreign_messages = {**summary.foreign_messages, self.get_fully_qualified_name(): self.foreign}
         summary.drops = {t: n for t, n in drops.items() if n}
-        if summary.passed and (summary.drops or self.foreign):
+        summary.strays = dict(self.strays)
+        if summary.passed and (summary.drops or self.foreign or self.strays):
             decide(summary)  # a loss fails a run that had passed
         return summary
 

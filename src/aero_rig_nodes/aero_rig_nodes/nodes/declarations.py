@@ -117,6 +117,8 @@ BAG_LOGGER_PARAMS = (
     ParamSpec("fsync", False, "fsync the file after each chunk (survives power loss, costs I/O)"),
     ParamSpec("params_file", "", "the run's params file, stored in the bag's metadata (custom_data "
               "aero_rig.params) so the analysis has the car the run had"),
+    ParamSpec("timing", "lockstep", "the run's timing, for telling strays: in lockstep no tick lies beyond the "
+              "plan; in realtime the plant ticks on past it until the stop reaches it"),
 )
 
 # Executable -> its table (the quarter-car plant is the car plant's configuration).

@@ -89,9 +89,7 @@ def cmd_param(args: argparse.Namespace) -> int:
         if args.verb == "get":
             print(_describe(current[0]))
             return 0
-        value = yaml.safe_load(args.value)
-        if current[0].type == 3 and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
+        value = _value_for(current[0].type, args.value)
         result = _wait(graph, client.set_parameters([Parameter(args.name, value=value)]), args.timeout).results[0]
         if result.successful:
             print("Set parameter successful")
@@ -103,6 +101,21 @@ def cmd_param(args: argparse.Namespace) -> int:
         return 1
     finally:
         graph.close()
+
+
+def _value_for(param_type: int, text: str):
+    """The command line's value, as YAML (ros2 param's reading); a number where the parameter is
+    one: YAML 1.1 reads ``1.0e30`` (no sign in its exponent) as a string, and an integer for a
+    double is that double."""
+    value = yaml.safe_load(text)
+    if param_type == 3 and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if param_type in (2, 3) and isinstance(value, str):
+        try:
+            return int(text) if param_type == 2 else float(text)
+        except ValueError:
+            return value          # not a number: refused by the node, as a string
+    return value
 
 
 def _topic_type(graph, topic: str, timeout_s: float) -> str | None:

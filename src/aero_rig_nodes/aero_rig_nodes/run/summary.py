@@ -75,6 +75,7 @@ class RunSummary:
     exit_codes: dict[str, int | None] = field(default_factory=dict)
     recorded: dict[str, int] = field(default_factory=dict)         # topic -> messages in the bag
     drops: dict[str, int] = field(default_factory=dict)            # topic -> messages lost by the recorder
+    strays: dict[str, int] = field(default_factory=dict)           # topic -> this run's messages no rig node sent
     wall_s: float = math.nan
     verdict: str = "incomplete"
     reason: str = "the run has not ended"

@@ -63,6 +63,10 @@ def _judge(s: RunSummary, aborted_by: str | None, early: dict[str, int | None]) 
     rejected = {k: v for k, v in {**_sum(s.rejected_inputs), **_sum(s.foreign_messages, "foreign")}.items() if v}
     if rejected:
         return "fail", "input rejected: " + ", ".join(f"{n:,} at {node}" for node, n in rejected.items())
+    strays = {t: n for t, n in s.strays.items() if n}
+    if strays:
+        return "fail", ("stray messages with this run's id that no rig node sent (a second writer on the rig's "
+                        "topics; in the bag as they came): " + ", ".join(f"{t} {n:,}" for t, n in strays.items()))
     if early:
         return "fail", ", ".join(f"{node} exited early (code {code})" for node, code in early.items())
     lost = {t: n for t, n in s.drops.items() if n}
