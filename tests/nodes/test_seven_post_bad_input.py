@@ -71,7 +71,7 @@ def test_a_missing_post_times_out_naming_its_corner(rig_graph):
     _drop(graph, graph.posts[3])  # RR never comes
     assert graph.spin_until(lambda: _events(graph, "input_timeout"), 30)
     event = _events(graph, "input_timeout")[0]
-    assert event.severity == RigEvent.SEVERITY_FAULT and "post_state seq 0 of corner RR" in event.text
+    assert event.severity == RigEvent.SEVERITY_FAULT and "post_state seq 0 of corner RR from /road_post_rr" in event.text
     assert graph.plant.k == 1  # the rest state went out; nothing was integrated without RR
 
 
@@ -81,4 +81,4 @@ def test_a_dead_loader_times_out_naming_it(rig_graph):
     _drop(graph, graph.loaders[2])  # the rear loader stops answering
     assert graph.spin_until(lambda: _events(graph, "input_timeout"), 30)
     text = _events(graph, "input_timeout")[0].text
-    assert "aero_load seq" in text and "of loader rear" in text
+    assert "aero_load seq" in text and text.endswith("of loader rear from /aero_load_rear"), text  # not all three

@@ -1,7 +1,7 @@
 """The fault-injection matrix: every fault ends the run with a failed verdict, one line saying
 what, a readable bag and no process left behind.
 
-Each row brings the quarter-car rig up as processes (bringup, its own ROS domain), does
+Each row brings the quarter-car rig (one row the 7-post rig) up as processes (bringup, its own ROS domain), does
 one bad thing to it once it runs, and checks: the verdict is not a pass (bringup's exit
 code, or for a killed supervisor the verdict stored in the bag), the one-line reason
 names the fault, the bag reads back (strictly, or up to its last chunk for a killed
@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import signal
 import time
+from pathlib import Path
 from dataclasses import dataclass
 from typing import Callable
 
@@ -48,6 +49,17 @@ def _stop_for(exe: str | None, seconds: float, after_s: float = 0.0) -> Callable
     def act(run: RigRun) -> None:
         time.sleep(after_s)
         pid = run.proc.pid if exe is None else run.pid_of(exe)
+        signal_pid(pid, signal.SIGSTOP)
+        time.sleep(seconds)
+        signal_pid(pid, signal.SIGCONT)
+    return act
+
+
+def _stop_node_for(name: str, seconds: float) -> Callable[[RigRun], None]:
+    """SIGSTOP the node of that name (one of several processes of one executable) for ``seconds``."""
+    def act(run: RigRun) -> None:
+        pid = next(p for p in run.nodes if f"__node:={name}" in Path(f"/proc/{p}/cmdline").read_bytes().decode(
+            errors="replace").split("\0"))
         signal_pid(pid, signal.SIGSTOP)
         time.sleep(seconds)
         signal_pid(pid, signal.SIGCONT)
@@ -109,6 +121,10 @@ ROWS = [
     Row("kill -9 bag_logger", _signal("bag_logger", signal.SIGKILL, after_s=1.0), "bag_logger exited early (code -9)"),
     Row("SIGSTOP quarter_car_plant for 5 s", _stop_for("quarter_car_plant", 5.0),
         "from /quarter_car_plant"),  # the post, blocked on the plant, names it (not itself)
+    # The posts wait on the plant, the plant on the loaders: the silent loader is named, not the
+    # plant it holds up (the posts' timeout is the longer; it once fired first and blamed the plant).
+    Row("SIGSTOP aero_load_rear of the 7-post rig for 4 s", _stop_node_for("aero_load_rear", 4.0),
+        "of loader rear from /aero_load_rear", args=("--rig", "seven_post")),
     Row("SIGSTOP bag_logger for over its writers' history (recorder stall)", _stop_until_tick("bag_logger", after_s=0.3),
         "the recorder lost", post=("test.duration_s:=6.0", SHORT_HISTORY), inject="ticks:3000",
         args=("--plant", SHORT_HISTORY, "--aero", SHORT_HISTORY)),

@@ -56,6 +56,7 @@ from aero_rig_nodes.nodes.common import (
 from aero_rig_nodes.nodes.conversions import AERO, POST, encode_car_corner, encode_chassis, tick_time, view_time
 from aero_rig_nodes.nodes.gate import Gates, OutputGate
 from aero_rig_nodes.nodes.lifecycle import run_node
+from aero_rig_nodes.nodes.rig_layout import role_names
 from aero_rig_nodes.nodes.rig_node import RigNode
 from aero_rig_nodes.nodes.safety import EVENT_QOS_DEPTH, InputGuard, Interlock
 from aero_rig_nodes.nodes.timing import TickBuffer
@@ -342,17 +343,21 @@ class CarPlant(RigNode):
                             value=waited, limit=self.settings["input_timeout_s"])
 
     def _missing_inputs(self) -> str:
-        """'post_state seq 41 of corner 2 from /road_post_rl and ...': what tick k waits for, and from whom."""
+        """'post_state seq 41 of corner RL from /road_post_rl and ...': what tick k waits for, and from whom."""
         k, cfg = self.k - 1, self.vehicle.config
-        need = [f"{TOPIC_POST_STATE} seq {k} of corner {cfg.corner_names[i]}" for i, b in enumerate(self.posts)
-                if not b.has(k)]
-        if need:
-            need[-1] += f" from {self.publishers_of(TOPIC_POST_STATE)}"
-        loads = [f"{TOPIC_AERO_LOAD} seq {k} of loader {cfg.loader_names[j]}" for j, b in enumerate(self.loads)
-                 if not b.has(k)]
-        if loads:
-            loads[-1] += f" from {self.publishers_of(TOPIC_AERO_LOAD)}"
-        return " and ".join(need + loads)
+        names = role_names(self.vehicle.rig)
+        need = [f"{TOPIC_POST_STATE} seq {k} of corner {cfg.corner_names[i]}"
+                + self._sender(TOPIC_POST_STATE, names["post"], i) for i, b in enumerate(self.posts) if not b.has(k)]
+        need += [f"{TOPIC_AERO_LOAD} seq {k} of loader {cfg.loader_names[j]}"
+                 + self._sender(TOPIC_AERO_LOAD, names["loader"], j) for j, b in enumerate(self.loads) if not b.has(k)]
+        return " and ".join(need)
+
+    def _sender(self, topic: str, layout: list[str], index: int) -> str:
+        """' from /aero_load_rear': the node the rig's layout has sending that id, when it is on the
+        topic (the one gone silent); else every publisher of the topic (a rig named otherwise)."""
+        publishers = self.publishers_of(topic)
+        mine = f"/{layout[index]}" if index < len(layout) else None
+        return f" from {mine}" if mine in publishers.split(", ") else f" (publishers: {publishers})"
 
 
 def help_text() -> str:

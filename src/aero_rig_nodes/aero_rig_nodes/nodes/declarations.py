@@ -46,8 +46,10 @@ ROAD_POST_PARAMS = RIG_PARAMS[:1] + TEST_PARAMS + (
     ParamSpec("window_ticks", 32, "lockstep lead over the plant (more than the plant's progress_every_ticks, "
               "less than its queue_depth)", "", 1, 100000),
     ParamSpec("wait_for_nodes", ["quarter_car_plant"], "nodes that must subscribe to post_state first"),
-    ParamSpec("input_timeout_s", 2.0, "wall time waiting for the plant before an input_timeout fault", "s",
-              0.01, 3600.0),
+    # Longer than the plant's (2 s): a post waits on the plant, which waits on the loaders, so a
+    # silent loader is named by the plant before the posts name the plant it holds up.
+    ParamSpec("input_timeout_s", 3.0, "wall time waiting for the plant before an input_timeout fault (longer "
+              "than the plant's, which names a silent loader first)", "s", 0.01, 3600.0),
     HISTORY_DEPTH,
 )
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["NodeSpec", "rig_layout", "CORNER_SUFFIX", "LOADER_SUFFIX"]
+__all__ = ["NodeSpec", "rig_layout", "role_names", "CORNER_SUFFIX", "LOADER_SUFFIX"]
 
 CORNER_SUFFIX = ("fl", "fr", "rl", "rr")
 LOADER_SUFFIX = ("fl", "fr", "rear")
@@ -29,13 +29,20 @@ class NodeSpec:
     params: dict[str, Any] = field(default_factory=dict)
 
 
+def role_names(rig: str) -> dict[str, list[str]]:
+    """The rig's node names by role: ``{"post": [by corner id], "loader": [by loader id], "plant": [...]}``."""
+    seven = rig == "seven_post"
+    return {"post": [f"road_post_{c}" for c in CORNER_SUFFIX] if seven else ["road_post"],
+            "loader": [f"aero_load_{s}" for s in LOADER_SUFFIX] if seven else ["aero_load"],
+            "plant": ["car_plant" if seven else "quarter_car_plant"]}
+
+
 def rig_layout(rig: str, *, aero: bool = True, logger: bool = False,
                readers: tuple[str, ...] = ()) -> list[NodeSpec]:
     """The nodes in start order (logger, loaders, plant, posts)."""
-    seven = rig == "seven_post"
-    plant = "car_plant" if seven else "quarter_car_plant"
-    posts = [f"road_post_{c}" for c in CORNER_SUFFIX] if seven else ["road_post"]
-    loaders = ([f"aero_load_{s}" for s in LOADER_SUFFIX] if seven else ["aero_load"]) if aero else []
+    names = role_names(rig)
+    plant, posts = names["plant"][0], names["post"]
+    loaders = names["loader"] if aero else []
     rec = ["bag_logger"] if logger else []
     nodes = [NodeSpec("logger", "bag_logger", "bag_logger")] if logger else []
     nodes += [NodeSpec("loader", "aero_load", name, {"rig": rig, "loader": j, "wait_for_nodes": [plant] + rec})
