@@ -13,8 +13,9 @@ loader (``nodes.rig_layout`` names the nodes and their start gates).
 
 The rig supervisor (``nodes.supervisor.RunSupervisor``) in this process owns the run:
 
-1. checks everything it was given before anything starts (params file, overrides,
-   bag folder, timeout: one line and exit 2), refuses to start if another rig is
+1. checks everything it was given before anything starts (``cli.preflight``: params file,
+   overrides, the test and its drive files against the posts, the bag folder, timeout: one
+   line and exit 2), refuses to start if another rig is
    up on this ROS domain, and clears shared memory a crashed run left behind;
 2. starts bag_logger (with --bag), the loaders (unless --no-aero), the plant and the
    posts (what `ros2 run` starts), each its own process with the run's id, and holds them
@@ -46,25 +47,12 @@ import secrets
 import sys
 from pathlib import Path
 
+from aero_rig_nodes.cli.preflight import OVERRIDE_GROUPS, UsageError, preflight
 from aero_rig_nodes.cli.progress import Progress, add_progress_arguments
 from aero_rig_nodes.cli.rig_processes import NodeProcess, start_nodes, stop_nodes
 from aero_rig_nodes.cli.run_station import SUPERVISOR_TIMEOUT_S, Station, finish, other_rig, wait_armed, watch
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-
-OVERRIDE_GROUPS = ("post", "plant", "aero")   # --post NAME:=VALUE ... for those nodes
-
-
-class UsageError(ValueError):
-    """A bad argument or file: one line, exit 2, nothing started."""
-
-
-def default_params_file(rig: str) -> str:
-    from aero_rig_nodes.nodes.vehicle_params import DEFAULT_CAR
-    from aero_rig_nodes.physics.params import default_params_path
-    from aero_rig_nodes.physics.vehicle.params import config_path
-
-    return str(default_params_path() if rig == "quarter_car" else config_path(f"{DEFAULT_CAR}.yaml"))
 
 
 def _value(value) -> str:
@@ -99,71 +87,6 @@ def plan(args: argparse.Namespace, run_id: int, params_file: str) -> list[NodePr
     if args.live is not None:   # the viewer's bridge: first, to see the run from tick 0 (best effort)
         nodes.insert(0, NodeProcess("live_bridge", supervised + [f"port:={args.live}"]))
     return nodes
-
-
-# -- before anything starts ------------------------------------------------------------
-def preflight(args: argparse.Namespace) -> str:
-    """Check the arguments and files; the params file to use. ``UsageError`` otherwise."""
-    from aero_rig_nodes.physics.errors import ParameterError
-    from aero_rig_nodes.physics.params import RigParams
-    from aero_rig_nodes.physics.vehicle import CarParams
-
-    if not args.timeout > 0:
-        raise UsageError(f"--timeout {args.timeout:g}: must be > 0 s")
-    if not args.rate_hz > 0:
-        raise UsageError(f"--rate-hz {args.rate_hz:g}: must be > 0 Hz")
-    if args.bag and Path(args.bag).exists():
-        raise UsageError(f"bag folder {args.bag} exists already (a bag is never overwritten)")
-    for group in OVERRIDE_GROUPS:
-        for item in getattr(args, group):
-            if ":=" not in item:
-                raise UsageError(f"--{group} {item!r}: expected NAME:=VALUE")
-    params_file = args.params or default_params_file(args.rig)
-    if not Path(params_file).is_file():
-        raise UsageError(f"--params {params_file}: no such file")
-    try:
-        if args.rig == "quarter_car":
-            RigParams.from_yaml(params_file)
-        else:
-            CarParams.from_yaml(params_file)
-    except ParameterError as err:
-        raise UsageError(f"--params {params_file}: {err}") from err
-    _check_test(args)
-    if args.no_aero:
-        args.aero_model = "none"
-    return params_file
-
-
-def _check_test(args: argparse.Namespace) -> None:
-    """The test's description (``--test`` and ``--post test.*``) parses, before any node starts,
-    and asks nothing of the posts at or above their Nyquist frequency (sampled at the rig's
-    rate a 2 kHz sine on a 1 kHz rig is a constant: it ran and passed with posts that never
-    moved); its segments go into the run's record (``args.segments``)."""
-    import yaml
-
-    from aero_rig_nodes.physics.rigtest import TestSpecError, parse_sequence, specs_from_params
-
-    try:
-        given = {}
-        for item in args.post:
-            name, _, text = item.partition(":=")
-            if name.startswith("test."):
-                given[name] = yaml.safe_load(text)
-        specs = specs_from_params(given)
-        if args.test is not None and not args.test.strip():
-            raise UsageError("--test is empty: name a test, or leave --test out for the posts' default")
-        if args.test:
-            specs = parse_sequence(args.test, specs[0])
-    except (TestSpecError, yaml.YAMLError) as err:
-        raise UsageError(f"the test: {err}") from err
-    nyquist = 0.5 * args.rate_hz
-    for i, spec in enumerate(specs, 1):
-        top = spec.highest_frequency_hz
-        if top is not None and top >= nyquist:
-            what = f"{spec.signal} at {top:g} Hz" if spec.signal == "sine" else f"{spec.signal} to {top:g} Hz"
-            raise UsageError(f"the test: segment {i}: {what} is at or above the posts' Nyquist frequency "
-                             f"({nyquist:g} Hz at {args.rate_hz:g} Hz): the posts cannot play it")
-    args.segments = [spec.to_dict() for spec in specs]
 
 
 # -- the run ----------------------------------------------------------------------------
