@@ -141,9 +141,10 @@ def test_bringup_live_serves_the_run_to_a_viewer():
     try:
         # Real time at 500 Hz: the run lasts its 20 s of wall either way (time for a viewer to
         # connect on a loaded machine) at half the 1 kHz ticks' CPU (the wing's filter is exact
-        # enough from about 300 Hz: the aero loader refuses less).
+        # enough from about 300 Hz: the aero loader refuses less). The timing limits are lifted:
+        # this run is about the viewer, its deadline misses the real-time benchmark's to measure.
         rig = group.start(["ros2", "run", "aero_rig_nodes", "bringup", "--live", str(port), "--timing", "realtime",
-                           "--rate-hz", "500", "--test", "heave sine amplitude_m=0.002 frequency_hz=2 taper_s=0 duration_s=20"],
+                           "--max-deadline-misses", "1", "--max-stale-inputs", "1", "--rate-hz", "500", "--test", "heave sine amplitude_m=0.002 frequency_hz=2 taper_s=0 duration_s=20"],
                           env=private_domain_env())
         end = time.monotonic() + 90
         viewer = None

@@ -3,7 +3,8 @@
     ros2 run aero_rig_nodes bringup [--rig quarter_car|seven_post] [--params FILE] [--bag DIR]
         [--no-aero | --aero-model none|steady|quasi_steady|transient]
         [--post name:=value ...] [--plant name:=value ...] [--aero name:=value ...]
-        [--timing lockstep|realtime] [--rate-hz HZ] [--timeout S] [--live [PORT]] [--quiet | --verbose]
+        [--timing lockstep|realtime] [--rate-hz HZ] [--max-deadline-misses F] [--max-stale-inputs F]
+        [--timeout S] [--live [PORT]] [--quiet | --verbose]
 
 ``--rig quarter_car`` (default): road_post, quarter_car_plant, aero_load, the paper's
 corner. ``--rig seven_post``: four road_post (road_post_fl/_fr/_rl/_rr), car_plant and
@@ -28,7 +29,9 @@ The rig supervisor (``nodes.supervisor.RunSupervisor``) in this process owns the
    it in the bag, and prints the verdict in one line.
 
 Exit code: 0 only for a run that passed (every planned tick, no trip, no fault,
-nothing rejected or lost, every node stopped cleanly); 1 for a failed run; 128 +
+nothing rejected or lost, every node stopped cleanly; in real time, every node within
+``--max-deadline-misses`` and ``--max-stale-inputs``, its loop statistics in the run's
+record either way); 1 for a failed run; 128 +
 the signal for a run the operator stopped; 2 for bad arguments. Nodes die with the
 supervisor (the kernel signals them when it goes) and stop by themselves when its
 heartbeat stops. This replaces `ros2 launch` here (launch is not installable);
@@ -147,6 +150,13 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _fraction(text: str) -> float:
+    value = _positive_float(text)
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a fraction from 0 to 1")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="bringup", description=__doc__.split("\n\n")[0])
     parser.add_argument("--rig", default="quarter_car", choices=["quarter_car", "seven_post"],
@@ -162,6 +172,11 @@ def build_parser() -> argparse.ArgumentParser:
                                        "posts and loaders all run it")
     parser.add_argument("--timing", default="lockstep", choices=["lockstep", "realtime"])
     parser.add_argument("--rate-hz", type=_positive_float, default=1000.0)
+    parser.add_argument("--max-deadline-misses", type=_fraction, default=0.01, metavar="FRACTION",
+                        help="real time: a node missing more of its deadlines than this fails the run (default 0.01)")
+    parser.add_argument("--max-stale-inputs", type=_fraction, default=0.02, metavar="FRACTION",
+                        help="real time: a node stepping more of its ticks on stale inputs than this fails the run "
+                             "(default 0.02)")
     for name in OVERRIDE_GROUPS:
         parser.add_argument(f"--{name}", nargs="*", default=[], metavar="NAME:=VALUE",
                             help=f"parameter overrides for the {name} node{'s' if name != 'plant' else ''}")

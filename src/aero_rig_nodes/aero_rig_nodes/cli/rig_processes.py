@@ -1,8 +1,10 @@
 """The rig's node processes as bringup runs them: each node its own process (the executable
 ``ros2 run`` would start) with the run's parameters, its stderr relayed, early exits
-noticed, all stopped together (SIGINT, then SIGKILL after a timeout), by PID."""
+noticed, all stopped together (SIGINT, then SIGKILL after a timeout), by PID; a real-time
+node's loop statistics (its last line on stdout) kept for the verdict."""
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -26,6 +28,8 @@ class NodeProcess:
     proc: subprocess.Popen | None = None
     stopped_by_us: bool = False
     last_error: str | None = None   # the node's last 'error: ...' line on stderr
+    realtime: dict | None = None    # its real-time loop's statistics (its last stdout line in real time)
+    _relays: list = field(default_factory=list)
 
     def start(self, params_file: str, env: dict[str, str], show_info: bool = True) -> None:
         """Start the process; its stderr is passed through (its INFO/DEBUG log only with
@@ -33,9 +37,28 @@ class NodeProcess:
         # What `ros2 run` would exec (the command said is that line), without the CLI's own
         # Python start in between: a tenth of a node's start-up CPU, nine times a 7-post run.
         command = [executable_path(self.executable), *self.argv(params_file)[4:]]
-        self.proc = subprocess.Popen(command, start_new_session=True, env=env,
+        self.proc = subprocess.Popen(command, start_new_session=True, env=env, stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE, text=True, errors="replace")
-        threading.Thread(target=self._relay, args=(show_info,), daemon=True).start()
+        self._relays = [threading.Thread(target=target, args=args, daemon=True)
+                        for target, args in ((self._relay, (show_info,)), (self._relay_stdout, ()))]
+        for relay in self._relays:
+            relay.start()
+
+    def _relay_stdout(self) -> None:
+        """Passed through; the real-time loop's statistics line is kept (``lifecycle``)."""
+        for line in self.proc.stdout:
+            if line.startswith('{"node"') and '"realtime"' in line:
+                try:
+                    self.realtime = json.loads(line)["realtime"]
+                except (ValueError, KeyError, TypeError):
+                    pass
+            sys.stdout.write(line)
+        sys.stdout.flush()
+
+    def relayed(self, timeout_s: float = 1.0) -> None:
+        """Wait until the relays have read what an exited process wrote."""
+        for relay in self._relays:
+            relay.join(timeout_s)
 
     def _relay(self, show_info: bool) -> None:
         for line in self.proc.stderr:

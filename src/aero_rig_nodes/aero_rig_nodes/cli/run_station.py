@@ -37,6 +37,9 @@ class Station:
         self.node = RunSupervisor(run_id=run_id, rate_hz=args.rate_hz, test=test, rig=args.rig,
                                   n_posts=4 if args.rig == "seven_post" else 1, node_timeout_s=SUPERVISOR_TIMEOUT_S,
                                   timing=args.timing)
+        if args.timing == "realtime":   # a real-time run is judged on its timing too
+            self.node.realtime_limits = {"deadline_miss_fraction": args.max_deadline_misses,
+                                         "stale_input_fraction": args.max_stale_inputs}
 
     def _on_signal(self, signum, _frame) -> None:
         self.signal = self.signal or signum
@@ -132,6 +135,7 @@ def finish(station: Station, nodes: list[NodeProcess], args: argparse.Namespace)
         station.spin(0.05)
     codes = stop_nodes([n for n in nodes if n.executable != "bag_logger"], spin=station.spin)
     aborted = signal.Signals(station.signal).name if station.signal else None
+    sup.realtime = _realtime_stats(nodes) if args.timing == "realtime" else {}
     summary = sup.summary(exit_codes=codes, aborted_by=aborted, early_exits=ended_early)
     logger = next((n for n in nodes if n.executable == "bag_logger"), None)
     if logger is None or logger.proc is None:
@@ -159,6 +163,17 @@ def finish(station: Station, nodes: list[NodeProcess], args: argparse.Namespace)
     if code not in (0, None) and stored.passed:
         decide(stored)
     return stored
+
+
+def _realtime_stats(nodes: list[NodeProcess]) -> dict[str, dict]:
+    """Each real-time node's loop statistics with its stale inputs, by node name ('/car_plant')."""
+    out = {}
+    for node in nodes:
+        if node.proc is not None and node.proc.poll() is not None:
+            node.relayed()
+        if node.realtime is not None:
+            out[f"/{node.node_name}"] = node.realtime
+    return out
 
 
 def _duration(seconds: float):

@@ -64,6 +64,8 @@ class RunSupervisor(Node):
         self.complete_posts: dict[str, tuple[int, int]] = {}  # source -> (hold ticks, ticks)
         self.ready_nodes: set[str] = set()                     # names that said node_ready
         self.saturated: dict[str, int] = {}
+        self.realtime: dict[str, dict] = {}          # node -> its real-time loop's statistics (bringup's)
+        self.realtime_limits: dict[str, float] = {}  # the run's limits on them (none: not judged)
         self._first_trip_at: float | None = None
         self._started_at: float | None = None
         self._last_progress = time.monotonic()
@@ -223,7 +225,9 @@ class RunSupervisor(Node):
                        saturated_ticks=sum(self.saturated.values()), trips=list(self.trips),
                        parameter_changes=list(self.parameter_changes),
                        faults=list(self.faults), warnings=dict(self.warnings), rejected_inputs=dict(self.rejected),
-                       foreign_messages=dict(self.foreign), exit_codes=dict(exit_codes or {}), wall_s=wall)
+                       foreign_messages=dict(self.foreign), exit_codes=dict(exit_codes or {}), wall_s=wall,
+                       realtime={k: dict(v) for k, v in self.realtime.items()},
+                       realtime_limits=dict(self.realtime_limits))
         return decide(s, aborted_by=aborted_by, early_exits=early_exits)
 
     def publish_summary(self, summary: RunSummary) -> None:

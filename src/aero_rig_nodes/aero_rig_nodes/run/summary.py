@@ -76,6 +76,8 @@ class RunSummary:
     recorded: dict[str, int] = field(default_factory=dict)         # topic -> messages in the bag
     drops: dict[str, int] = field(default_factory=dict)            # topic -> messages lost by the recorder
     strays: dict[str, int] = field(default_factory=dict)           # topic -> this run's messages no rig node sent
+    realtime: dict[str, dict] = field(default_factory=dict)        # node -> its real-time loop (timing.LoopStats)
+    realtime_limits: dict[str, float] = field(default_factory=dict)  # deadline_miss_fraction, stale_input_fraction
     wall_s: float = math.nan
     verdict: str = "incomplete"
     reason: str = "the run has not ended"

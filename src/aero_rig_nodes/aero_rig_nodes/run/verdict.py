@@ -3,8 +3,9 @@
 A run passes when every planned tick ran, nothing tripped or faulted, no input was
 rejected, no node left early or stopped badly and the recorder lost nothing. Anything
 else fails, and the reason is the first cause in this order (one line; what, where,
-when): operator abort, trip, fault, rejected input, early exit, recorder loss, ticks
-missing, bad exit code. A node that stopped well but whose rclpy teardown hung at exit
+when): operator abort, trip, fault, rejected input, strays, early exit, recorder loss,
+real time not kept (a node's deadline misses or stale inputs beyond the run's limits,
+``realtime_limits``), ticks missing, bad exit code. A node that stopped well but whose rclpy teardown hung at exit
 leaves by its exit watchdog's SIGALRM (nodes.lifecycle): that exit is noted, not failed, as
 its work (outputs out, bag closed) was done before the watchdog was armed. Warnings (a VM
 stall in lockstep, slow start-up) are counted,
@@ -73,6 +74,9 @@ def _judge(s: RunSummary, aborted_by: str | None, early: dict[str, int | None]) 
     if lost:
         return "fail", (f"the recorder lost {sum(lost.values()):,} messages ("
                         + ", ".join(f"{t} {n:,}" for t, n in lost.items()) + ")")
+    late = _realtime_breaches(s)
+    if late:
+        return "fail", "real time not kept: " + "; ".join(late)
     if s.ticks_planned is None:
         return "fail", f"no test plan was announced; {s.ticks_completed:,} ticks ran"
     if s.ticks_completed < s.ticks_planned:
@@ -89,8 +93,32 @@ def _judge(s: RunSummary, aborted_by: str | None, early: dict[str, int | None]) 
         notes.append(f"{len(s.parameter_changes)} parameter change(s) while running")
     if s.saturated_ticks:
         notes.append(f"{s.saturated_ticks:,} post ticks at an actuator limit")
+    if s.realtime:
+        node, stats = max(s.realtime.items(), key=lambda kv: float(kv[1].get("deadline_miss_fraction", 0.0)))
+        notes.append(f"real time: at most {100 * float(stats.get('deadline_miss_fraction', 0.0)):.2g} % of "
+                     f"deadlines missed, at {node}")
     tail = f" ({', '.join(notes)})" if notes else ""
     return "pass", f"{_progress(s)}, no trip, no fault, nothing lost{tail}"
+
+
+def _realtime_breaches(s: RunSummary) -> list[str]:
+    """'/car_plant missed 41.0 % of its deadlines (limit 1 %)': every node over a limit."""
+    out = []
+    miss_limit = s.realtime_limits.get("deadline_miss_fraction")
+    stale_limit = s.realtime_limits.get("stale_input_fraction")
+    for node, stats in s.realtime.items():
+        ticks = max(1, int(stats.get("ticks", 0)))
+        misses = float(stats.get("deadline_miss_fraction", 0.0))
+        stale = int(stats.get("stale_inputs", 0))
+        said = []
+        if miss_limit is not None and misses > miss_limit:
+            said.append(f"missed {100 * misses:.1f} % of its deadlines (limit {100 * miss_limit:g} %)")
+        if stale_limit is not None and stale / ticks > stale_limit:
+            said.append(f"ran {stale:,} of {ticks:,} ticks ({100 * stale / ticks:.1f} %) on stale inputs "
+                        f"(limit {100 * stale_limit:g} %)")
+        if said:
+            out.append(f"{node} " + ", ".join(said))
+    return out
 
 
 def _sum(counts: dict[str, int], tag: str = "") -> dict[str, int]:
