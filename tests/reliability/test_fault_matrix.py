@@ -44,6 +44,14 @@ def _signal(exe: str, sig: int, after_s: float = 0.0) -> Callable[[RigRun], None
     return act
 
 
+def _signal_all(sig: int, after_s: float = 0.0) -> Callable[[RigRun], None]:
+    def act(run: RigRun) -> None:
+        time.sleep(after_s)
+        for pid in (run.proc.pid, *run.nodes):
+            signal_pid(pid, sig)
+    return act
+
+
 def _stop_for(exe: str | None, seconds: float, after_s: float = 0.0) -> Callable[[RigRun], None]:
     """SIGSTOP a node (None: the supervisor itself) for ``seconds``, then SIGCONT."""
     def act(run: RigRun) -> None:
@@ -131,6 +139,10 @@ ROWS = [
     Row("kill -9 the supervisor (bringup)", lambda run: signal_pid(run.proc.pid, signal.SIGKILL),
         "INCOMPLETE: no supervisor ended this run", exit_code=None),
     Row("SIGSTOP the supervisor for 5 s", _stop_for(None, 5.0), "supervisor_stalled"),
+    # Every process at once (a kill of the session's group): the recorder, stopped before the
+    # supervisor's summary came, stored 'incomplete' beside bringup's ABORTED; it now waits for it.
+    Row("SIGINT to bringup and every node at once", _signal_all(signal.SIGINT, after_s=0.5),
+        "ABORTED: stopped by the operator (SIGINT)", exit_code=128 + signal.SIGINT),
     Row("SIGTERM the supervisor (operator stop)", lambda run: signal_pid(run.proc.pid, signal.SIGTERM),
         "ABORTED: stopped by the operator (SIGTERM)", exit_code=128 + signal.SIGTERM),
     Row("SIGHUP the supervisor (terminal closed)", lambda run: signal_pid(run.proc.pid, signal.SIGHUP),
@@ -173,7 +185,9 @@ def test_fault_ends_the_run_failed_with_its_reason_a_readable_bag_and_no_orphan(
     assert row.reason in line, line or run.text()[-3000:]
     assert "Traceback" not in run.text(), run.text()[-3000:]
     summary = read_run_summary(bag, recover=True)
-    if summary is not None:
-        assert not summary.passed
+    if summary is not None:   # what is stored is what was printed (or the line says what the bag holds)
+        stored = summary.headline()
+        assert not summary.passed and (line == f"[bringup] {stored}" or line.endswith(
+            f"(the bag stores {stored}: its recorder stopped first)")), (line, stored)
     with BagReader(bag, recover=summary is None) as reader:  # strict if it was closed, else to its last chunk
         assert reader.message_count > 0

@@ -142,7 +142,11 @@ def finish(station: Station, nodes: list[NodeProcess], args: argparse.Namespace)
         return summary
     if logger.proc.poll() is not None:
         # The recorder stopped before the run ended: the bag's own summary says 'incomplete';
-        # ours says why (it is the run's story; the bag is not a passed run either way).
+        # ours says why (it is the run's story; the bag is not a passed run either way), and
+        # what the bag stores, so that the line printed never contradicts it.
+        stored = _stored_summary(args.bag)
+        if stored is not None and stored.headline() != summary.headline():
+            summary.reason += f" (the bag stores {stored.headline()}: its recorder stopped first)"
         return summary
     sup.publish_summary(summary)
     # A node that exited early still reads rig_events until its DDS lease ends (6 s) and never

@@ -275,8 +275,14 @@ class BagLogger(RigNode):
         start = time.monotonic()
         while self.recording and time.monotonic() - start < max_s:
             executor.spin_once(timeout_sec=0.05)
-            if time.monotonic() - self._last_message >= quiet_s:
+            if time.monotonic() - self._last_message >= quiet_s and not self._summary_due():
                 break
+
+    def _summary_due(self) -> bool:
+        """Stopped (a signal to every process at once) before the run's summary came while its
+        supervisor lives: wait for it, so that the bag stores the verdict bringup prints (it
+        stored 'incomplete: recording stopped' beside bringup's ABORTED)."""
+        return self.run_summary is None and self.run.supervisor_alive()
 
     def completed_summary(self, reason: str) -> RunSummary:
         """The supervisor's summary (or an 'incomplete' one) with what this recorder holds and lost."""
