@@ -53,7 +53,7 @@ from aero_rig_nodes.nodes.common import (
     TOPIC_AERO_LOAD, TOPIC_CHASSIS_STATE, TOPIC_CORNER_STATE, TOPIC_POST_STATE, TOPIC_RIG_EVENTS, NodeConfigError,
 )
 from aero_rig_nodes.nodes.lifecycle import run_node
-from aero_rig_nodes.nodes.rig_node import RigNode
+from aero_rig_nodes.nodes.rig_node import ORPHAN_FLUSH_WAIT_S, RigNode
 from aero_rig_nodes.nodes.seq_tracker import SeqTracker
 from aero_rig_nodes.run import SUMMARY_KEY, RunSummary, decide
 
@@ -275,14 +275,15 @@ class BagLogger(RigNode):
         start = time.monotonic()
         while self.recording and time.monotonic() - start < max_s:
             executor.spin_once(timeout_sec=0.05)
-            if time.monotonic() - self._last_message >= quiet_s and not self._summary_due():
+            quiet = quiet_s if self.supervisor_alive() else min(quiet_s, ORPHAN_FLUSH_WAIT_S)
+            if time.monotonic() - self._last_message >= quiet and not self._summary_due():
                 break
 
     def _summary_due(self) -> bool:
         """Stopped (a signal to every process at once) before the run's summary came while its
         supervisor lives: wait for it, so that the bag stores the verdict bringup prints (it
         stored 'incomplete: recording stopped' beside bringup's ABORTED)."""
-        return self.run_summary is None and self.run.supervisor_alive()
+        return self.run_summary is None and self.supervisor_alive() and self.run.supervisor_alive()
 
     def completed_summary(self, reason: str) -> RunSummary:
         """The supervisor's summary (or an 'incomplete' one) with what this recorder holds and lost."""
@@ -373,8 +374,9 @@ class BagLogger(RigNode):
             return
         try:
             self.events.publish(severity, code, text, **kw)
-            if wait_acked:
-                self.events.publisher.wait_for_all_acked(Duration(seconds=0.5))
+            if wait_acked:   # without a supervisor nobody waits for it (gone within a second)
+                wait_s = 0.5 if self.supervisor_alive() else ORPHAN_FLUSH_WAIT_S
+                self.events.publisher.wait_for_all_acked(Duration(seconds=wait_s))
         except Exception as err:  # publishing must never hide the bag's state
             self.get_logger().warning(f"[{code}] {text} (event not published: {err})")
 

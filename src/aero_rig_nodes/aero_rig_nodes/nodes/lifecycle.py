@@ -52,11 +52,12 @@ def make_executor(context=None):
     return EventsExecutor(context=context)
 
 
-def spin_until_stopped(executor, node, poll_s: float = 0.2) -> None:
+def spin_until_stopped(executor, node, poll_s: float = 0.05) -> None:
     """Spin until the node is asked to stop or the context shuts down.
 
     Jazzy's EventsExecutor.spin() does not wake for a signal, so we spin in bounded
-    windows (still in C++ between events) and check in between.
+    windows (still in C++ between events) and check in between: 50 ms, a small part of the
+    second a node has to be gone once its supervisor died (20 wake-ups a second cost nothing).
     """
     from rclpy.task import Future
 
@@ -177,24 +178,38 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
     faulthandler.register(STACKS_SIGNAL, all_threads=True)
     for sig in _STOP_SIGNALS:
         signal.signal(sig, on_signal)
+    code = 0
     try:
         node = factory()
         check_node_parameters(node, argv)
         if stop["signal"] and hasattr(node, "request_stop"):
             node.request_stop(stop["signal"])
-        return _spin(node)
+        code = _spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
+        code = 0
     except (NodeConfigError, InvalidParameterValueException, ParameterException, ValueError) as err:
-        if stop["signal"]:  # a signal landed while the node was being built
-            return 0
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        if not stop["signal"]:  # else a signal landed while the node was being built
+            print(f"error: {err}", file=sys.stderr)
+            code = 2
     finally:
         if node is not None:
             _arm_exit_watchdog(node)
             node.destroy_node()
         rclpy.try_shutdown()
+    if args is None:
+        _leave_now(code)
+    return code
+
+
+def _leave_now(code: int) -> None:
+    """End the process as soon as its work is out (outputs flushed, bag closed, rclpy down),
+    without the interpreter's finalisation: tearing down numpy, scipy and rclpy's modules took
+    0.1-0.3 CPU-s a node, on two cores most of the second in which a killed supervisor's nine
+    nodes must be gone (1.3 s, now 0.6 s), and a part of every run's stop. Only for the
+    process's own main (``args`` None): a caller in Python keeps its interpreter."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
 
 
 # rclpy's teardown at exit (destroy_node, then the context) once in a few hundred exits blocked

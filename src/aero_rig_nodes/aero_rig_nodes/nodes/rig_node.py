@@ -27,9 +27,11 @@ __all__ = ["RigNode"]
 # At shutdown: how long the last messages may take to be acknowledged by every reader (a
 # recorder that lags behind the run catches up meanwhile; a stopped one costs this wait).
 FLUSH_WAIT_S = 10.0
-# Without a supervisor (it died or hung): its readers are gone, stop within a second
-# (both are totals over the node's publishers).
-ORPHAN_FLUSH_WAIT_S = 0.5
+# Without a supervisor (it died or hung), or for a reader that exited: those readers never
+# acknowledge, and the recorder, if it is still there, does in milliseconds; the node must be
+# gone within a second of its supervisor's death (both are totals over its publishers).
+ORPHAN_FLUSH_WAIT_S = 0.1
+FLUSH_SLICE_S = 0.05   # the wait for acknowledgements, in slices: is the supervisor still there?
 
 
 class RigNode(Node):
@@ -133,20 +135,24 @@ class RigNode(Node):
         self.events.flush_all()
         for topic, count in self.published().items():
             self.events.publish(0, "published", self.resolve_topic_name(topic), value=float(count), log=False)
-        budget_s = FLUSH_WAIT_S if self.supervisor_alive() else ORPHAN_FLUSH_WAIT_S
         start = time.monotonic()  # one budget for all publishers, not one each
         for pub in list(self.publishers):
             # A reader in a process that died never acknowledges: waiting for it would hold
             # this node until the DDS lease ends (6 s); the live readers (the recorder) ack in
-            # milliseconds, so half a second is plenty for them.
-            limit_s = ORPHAN_FLUSH_WAIT_S if self._read_by_exited(pub) else budget_s
-            left_s = start + limit_s - time.monotonic()
-            if left_s <= 0:
-                continue
-            try:
-                pub.wait_for_all_acked(Duration(seconds=left_s))
-            except Exception:  # a reader that vanished must not block the stop
-                pass
+            # milliseconds. The supervisor's death is asked again every slice: the kernel's
+            # SIGTERM for it can come before this process is reparented (getppid still the
+            # supervisor's), and a budget fixed then held a post 6 s.
+            orphan = self._read_by_exited(pub)
+            while True:
+                limit_s = ORPHAN_FLUSH_WAIT_S if orphan or not self.supervisor_alive() else FLUSH_WAIT_S
+                left_s = min(start + limit_s - time.monotonic(), FLUSH_SLICE_S)
+                if left_s <= 0:
+                    break
+                try:
+                    if pub.wait_for_all_acked(Duration(seconds=left_s)):
+                        break
+                except Exception:  # a reader that vanished must not block the stop
+                    break
 
     def _read_by_exited(self, pub) -> bool:
         """Does a node the supervisor saw exit early (told with STOP) read ``pub``'s topic?"""
