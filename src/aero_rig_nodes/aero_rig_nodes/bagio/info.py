@@ -1,9 +1,14 @@
 """What ``ros2 bag info`` tells of a rig bag: files, size, duration, start/end, topics with types
 and counts, and the run's verdict (the summary the recorder stored with the bag).
 
-From the bag's metadata.yaml when it has one, as rosbag2 does; a recording whose metadata was
-never written (a killed recorder) is read in recovery mode up to its last complete chunk, and
-the info says so. Times are the messages' receive (log) times.
+From the bag's metadata.yaml when it has one, as rosbag2 does, once the storage is read through
+and found to be what the metadata says (every chunk whole, its CRC right, a summary and footer
+at its end). A recording whose metadata was never written or still says "in progress" (a killed
+recorder), and a storage that is cut short or garbled, are read in recovery mode up to the last
+complete chunk instead, and the info says why ("Damaged:"), how many messages that is, and how
+to read them (``rig_report --recover``, ``bagio.recover_bag``): the metadata's full counts and
+stored verdict of a damaged file are not what it holds. Times are the messages' receive (log)
+times.
 """
 from __future__ import annotations
 
@@ -30,6 +35,7 @@ class BagInfo:
     topics: list[tuple[str, str, int]] = field(default_factory=list)   # (name, type, count)
     verdict: str = ""
     recovered: bool = False
+    damage: str | None = None   # why the storage is not what its metadata says (None: it is)
 
 
 def bag_info(path: str | Path) -> BagInfo:
@@ -39,7 +45,8 @@ def bag_info(path: str | Path) -> BagInfo:
     files = sorted(p.name for p in path.glob("*.mcap"))
     size = sum((path / f).stat().st_size for f in files)
     meta = path / "metadata.yaml"
-    recovered = not meta.is_file()
+    damage = _damage(path) if meta.is_file() else None
+    recovered = damage is not None or not meta.is_file()
     if not recovered:
         m = _load_metadata(meta)
         topics = [(t["topic_metadata"]["name"], t["topic_metadata"]["type"], int(t["message_count"]))
@@ -56,7 +63,22 @@ def bag_info(path: str | Path) -> BagInfo:
         count, storage = len(stamps), "mcap"
     summary = read_run_summary(path, recover=recovered)
     verdict = summary.headline() if summary is not None else "none stored (an unsupervised run, or cut short)"
-    return BagInfo(path, files, size, storage, start, duration, count, sorted(topics), verdict, recovered)
+    if damage is not None and summary is not None:
+        verdict += " (as stored; the storage is damaged: see below)"
+    return BagInfo(path, files, size, storage, start, duration, count, sorted(topics), verdict, recovered, damage)
+
+
+def _damage(path: Path) -> str | None:
+    """Read the storage through, strictly: None if it is whole, else the reader's reason."""
+    from .errors import BagError
+
+    try:
+        with BagReader(path) as bag:
+            for _ in bag.messages():
+                pass
+    except BagError as err:
+        return " ".join(str(err).split())
+    return None
 
 
 def _size(n: int) -> str:
@@ -86,7 +108,11 @@ def format_bag_info(info: BagInfo) -> str:
         head = "Topic information: " if i == 0 else " " * 19
         lines.append(f"{head}Topic: {name:<{width}} | Type: {msgtype} | Count: {count} | Serialization Format: cdr")
     lines.append(f"Run verdict:       {info.verdict}")
-    if info.recovered:
+    if info.damage is not None:
+        lines.append(f"Damaged:           {info.damage}")
+        lines.append(f"Note:              the counts above are the {info.message_count} messages of its complete "
+                     "chunks; `rig_report --recover` reads them, bagio.recover_bag rewrites them as a bag")
+    elif info.recovered:
         lines.append("Note:              no metadata.yaml (the recorder did not finish): read up to the last "
                      "complete chunk")
     return "\n".join(lines)

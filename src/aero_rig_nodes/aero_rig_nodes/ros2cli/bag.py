@@ -27,11 +27,12 @@ def cmd_bag_info(args: argparse.Namespace) -> int:
     from aero_rig_nodes.bagio.info import bag_info, format_bag_info
 
     try:
-        print(format_bag_info(bag_info(args.bag)))
+        info = bag_info(args.bag)
     except BagError as err:
         print(f"error: {err}", file=sys.stderr)
         return 1
-    return 0
+    print(format_bag_info(info))
+    return 1 if info.damage is not None else 0    # a damaged bag is never a plain success
 
 
 def _open(path: str):
