@@ -8,7 +8,9 @@ messages have.
 from __future__ import annotations
 
 import json
+import os
 import re
+import signal
 import struct
 import threading
 from pathlib import Path
@@ -144,7 +146,8 @@ def test_bringup_live_serves_the_run_to_a_viewer():
         # enough from about 300 Hz: the aero loader refuses less). The timing limits are lifted:
         # this run is about the viewer, its deadline misses the real-time benchmark's to measure.
         rig = group.start(["ros2", "run", "aero_rig_nodes", "bringup", "--live", str(port), "--timing", "realtime",
-                           "--max-deadline-misses", "1", "--max-stale-inputs", "1", "--rate-hz", "500", "--test", "heave sine amplitude_m=0.002 frequency_hz=2 taper_s=0 duration_s=20"],
+                           "--max-deadline-misses", "1", "--max-stale-inputs", "1", "--rate-hz", "500",
+                           "--test", "heave sine amplitude_m=0.002 frequency_hz=2 taper_s=0 duration_s=20"],
                           env=private_domain_env())
         end = time.monotonic() + 90
         viewer = None
@@ -155,14 +158,27 @@ def test_bringup_live_serves_the_run_to_a_viewer():
                 viewer.start()
         assert _wait(lambda: len(viewer.payloads) >= 200, 60), (len(viewer.payloads), viewer.error)
         viewer.stop.set()
+        # The bridge is best effort: killed mid-run, it is warned of and the run still passes
+        # (it failed the run, though nothing of the run depends on a viewer).
+        os.kill(_child_named(rig.pid, "live_bridge"), signal.SIGKILL)
         out, err = rig.communicate(timeout=120)
     finally:
         group.close()
     assert rig.returncode == 0, out + err
+    assert "[bringup] warning: live_bridge exited (code -9); it is best effort" in err, err[-2000:]
+    assert "PASS" in out and "1 warning(s)" in out, out[-2000:]
     from aero_rig_msgs.msg import ChassisState
 
     seqs = [deserialize_message(raw, ChassisState).seq for raw in viewer.payloads]
     assert seqs == sorted(seqs) and seqs[-1] > seqs[0]
+
+
+def _child_named(parent: int, name: str) -> int:
+    """The pid of a process under ``parent`` whose command line runs ``name``."""
+    for child in psutil.Process(parent).children(recursive=True):
+        if any(name in part for part in child.cmdline()):
+            return child.pid
+    raise AssertionError(f"no {name} under pid {parent}")
 
 
 def _wait(condition, timeout_s: float) -> bool:

@@ -88,7 +88,7 @@ def plan(args: argparse.Namespace, run_id: int, params_file: str) -> list[NodePr
         head = supervised if spec.role == "logger" else common
         nodes.append(NodeProcess(spec.executable, head + fixed + extra[spec.role], spec.name))
     if args.live is not None:   # the viewer's bridge: first, to see the run from tick 0 (best effort)
-        nodes.insert(0, NodeProcess("live_bridge", supervised + [f"port:={args.live}"]))
+        nodes.insert(0, NodeProcess("live_bridge", supervised + [f"port:={args.live}"], best_effort=True))
     return nodes
 
 

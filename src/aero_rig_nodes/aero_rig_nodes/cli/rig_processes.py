@@ -29,6 +29,7 @@ class NodeProcess:
     stopped_by_us: bool = False
     last_error: str | None = None   # the node's last 'error: ...' line on stderr
     realtime: dict | None = None    # its real-time loop's statistics (its last stdout line in real time)
+    best_effort: bool = False       # a viewer's bridge: its exit is warned of, it does not end or fail the run
     _relays: list = field(default_factory=list)
 
     def start(self, params_file: str, env: dict[str, str], show_info: bool = True) -> None:
@@ -103,9 +104,11 @@ def start_nodes(nodes: list[NodeProcess], params_file: str, say=lambda _text: No
         node.start(params_file, env, show_info)
 
 
-def early_exits(nodes: list[NodeProcess]) -> dict[str, int | None]:
+def early_exits(nodes: list[NodeProcess], *, best_effort: bool = False) -> dict[str, int | None]:
+    """The rig's nodes that exited before they were stopped (``best_effort``: the others instead)."""
     return {n.node_name: n.proc.returncode for n in nodes
-            if n.proc is not None and not n.stopped_by_us and n.proc.poll() is not None}
+            if n.proc is not None and n.best_effort == best_effort and not n.stopped_by_us
+            and n.proc.poll() is not None}
 
 
 def exit_text(nodes: list[NodeProcess], dead: dict[str, int | None], when: str) -> str:

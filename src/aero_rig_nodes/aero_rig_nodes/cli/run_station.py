@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import signal
+import sys
 import time
 
 from aero_rig_nodes.cli.rig_processes import NodeProcess, early_exits, exit_text, stop_node, stop_nodes
@@ -76,11 +77,11 @@ def other_rig(station, discovery_s: float = 1.0, lease_s: float = LEASE_S + 1.0)
 
 def wait_armed(station: Station, nodes: list[NodeProcess], args: argparse.Namespace) -> str | None:
     """Spin until every node is up and heard; the reason if the run cannot start."""
-    names = [n.node_name for n in nodes]
     limit_s = min(STARTUP_TIMEOUT_S, args.timeout)
     end = time.monotonic() + limit_s
-    while not station.node.ready(names):
+    while not station.node.ready(names := [n.node_name for n in nodes if not (n.best_effort and n.stopped_by_us)]):
         station.spin(0.05)
+        _warn_best_effort_exits(nodes, station.node)
         if station.signal:
             return "signal"
         dead = early_exits(nodes)
@@ -118,10 +119,23 @@ def _watch(station, nodes, args, sup, started: float, bar) -> str:
         if dead:
             sup.add_fault("early_exit", exit_text(nodes, dead, "early"))
             return "early_exit"
+        _warn_best_effort_exits(nodes, sup)
         if time.monotonic() - started > args.timeout:
             sup.add_fault("timeout", f"the test did not end within --timeout {args.timeout:g} s "
                                      f"(plant at tick {sup.last_tick} of {sup.ticks_planned})")
             return "timeout"
+
+
+def _warn_best_effort_exits(nodes: list[NodeProcess], sup) -> None:
+    """A viewer's bridge that exited: a warning, once; the run goes on (nothing of it depends on
+    a viewer, and the recorder has every message)."""
+    for name, code in early_exits(nodes, best_effort=True).items():
+        node = next(n for n in nodes if n.node_name == name)
+        if not node.stopped_by_us:
+            node.stopped_by_us = True      # reported: not again, not stopped
+            sup.warnings["best_effort_exit"] = sup.warnings.get("best_effort_exit", 0) + 1
+            print(f"[bringup] warning: {name} exited (code {code}); it is best effort (a viewer's bridge): "
+                  "the run goes on without it", file=sys.stderr, flush=True)
 
 
 def finish(station: Station, nodes: list[NodeProcess], args: argparse.Namespace):
@@ -134,6 +148,9 @@ def finish(station: Station, nodes: list[NodeProcess], args: argparse.Namespace)
     for _ in range(4):  # let the last ticks and events arrive
         station.spin(0.05)
     codes = stop_nodes([n for n in nodes if n.executable != "bag_logger"], spin=station.spin)
+    _warn_best_effort_exits(nodes, sup)
+    codes = {name: code for name, code in codes.items()
+             if not any(n.node_name == name and n.best_effort for n in nodes)}   # warned of, never a failure
     aborted = signal.Signals(station.signal).name if station.signal else None
     sup.realtime = _realtime_stats(nodes) if args.timing == "realtime" else {}
     summary = sup.summary(exit_codes=codes, aborted_by=aborted, early_exits=ended_early)
