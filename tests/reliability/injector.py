@@ -1,6 +1,6 @@
 """A stray on a running rig's topics: what a wrong node, a test tool or a second rig might send.
 
-    python injector.py chassis_seq|post_corner|post_seq|air_speed|corner_repeat|corner_future|ticks:N
+    python injector.py chassis_seq|post_corner|post_seq|air_speed|corner_repeat|corner_future|forged_completion|ticks:N
 
 Learns the run's id from ``run_control`` (latched), waits for RUN, sends one kind of bad
 message a few times, exits 0 (1 if no run was found within 30 s). For the fault-injection
@@ -15,7 +15,7 @@ import sys
 import time
 
 import rclpy
-from aero_rig_msgs.msg import ChassisState, CornerState, PostState, RunControl
+from aero_rig_msgs.msg import ChassisState, CornerState, PostState, RigEvent, RunControl
 from std_msgs.msg import Float64
 
 from aero_rig_nodes.nodes.supervision import RUN_CONTROL_QOS
@@ -28,34 +28,41 @@ def main(kind: str) -> int:
     node.create_subscription(RunControl, "run_control", seen.append, RUN_CONTROL_QOS)
     if kind.startswith("ticks:"):
         return _wait_for_tick(node, seen, int(kind.split(":", 1)[1]))
-    progress = node.create_publisher(ChassisState, "plant_progress", 10)
-    post = node.create_publisher(PostState, "post_state", 10)
-    speed = node.create_publisher(Float64, "air_speed", 10)
-    corner = node.create_publisher(CornerState, "corner_state", 10)
+    # Only the writer this kind needs: a stranger's writer on a topic is itself evidence.
+    topic, msgtype = TOPIC_OF[kind]
+    target = node.create_publisher(msgtype, topic, 10)
     end = time.monotonic() + 30
     while not (seen and seen[-1].state == RunControl.STATE_RUN) and time.monotonic() < end:
         rclpy.spin_once(node, timeout_sec=0.05)
     if not seen:
         return 1
     run_id = seen[-1].run_id
-    target = {"chassis_seq": progress, "post_corner": post, "post_seq": post, "air_speed": speed,
-              "corner_repeat": corner, "corner_future": corner}[kind]
     _wait_matched(node, target, CONSUMER[kind], end)
     time.sleep(0.3)  # the readers' side of the match settles a little after the writer's
     for _ in range(5):
         if kind == "chassis_seq":     # a plant tick no plant can have reached
-            progress.publish(ChassisState(seq=10**12, run_id=run_id))
+            target.publish(ChassisState(seq=10**12, run_id=run_id))
         elif kind == "post_corner":   # a post of a corner this rig does not have
-            post.publish(PostState(seq=1, run_id=run_id, corner=3, displacement_m=0.0))
+            target.publish(PostState(seq=1, run_id=run_id, corner=3, displacement_m=0.0))
         elif kind == "post_seq":      # a flood of future ticks
             for k in range(10**6, 10**6 + 200):
-                post.publish(PostState(seq=k, run_id=run_id, corner=0, displacement_m=0.0))
+                target.publish(PostState(seq=k, run_id=run_id, corner=0, displacement_m=0.0))
         elif kind == "air_speed":     # a speed no car on this rig can have
-            speed.publish(Float64(data=1e300 if _ % 2 else math.inf))
+            target.publish(Float64(data=1e300 if _ % 2 else math.inf))
         elif kind == "corner_repeat":  # the plant's first tick again, absurd values: only the recorder reads it
-            corner.publish(CornerState(seq=0, run_id=run_id, corner=0, sprung_disp_m=1.0, tire_load_change_n=99999.0))
+            target.publish(CornerState(seq=0, run_id=run_id, corner=0, sprung_disp_m=1.0, tire_load_change_n=99999.0))
         elif kind == "corner_future":  # a tick far beyond any plan
-            corner.publish(CornerState(seq=10**15, run_id=run_id, corner=0, sprung_disp_m=1.0))
+            target.publish(CornerState(seq=10**15, run_id=run_id, corner=0, sprung_disp_m=1.0))
+        elif kind == "forged_completion":  # the post's profile_complete, then the plant at the plan's end
+            planned = seen[-1].ticks_planned
+            target.publish(RigEvent(seq=10**6 + _, run_id=run_id, source="/road_post", code="profile_complete",
+                                    severity=RigEvent.SEVERITY_INFO, text="forged", value=0.0, limit=float(planned)))
+        rclpy.spin_once(node, timeout_sec=0.1)
+    if kind == "forged_completion":
+        progress_pub = node.create_publisher(ChassisState, "plant_progress", 10)
+        _wait_matched(node, progress_pub, "rig_supervisor", end)
+        time.sleep(0.3)
+        progress_pub.publish(ChassisState(seq=seen[-1].ticks_planned, run_id=run_id))
         rclpy.spin_once(node, timeout_sec=0.1)
     time.sleep(0.5)
     node.destroy_node()
@@ -65,7 +72,11 @@ def main(kind: str) -> int:
 
 # The rig node that must take each stray (the part of its name every rig's node of that kind has).
 CONSUMER = {"chassis_seq": "road_post", "post_corner": "plant", "post_seq": "plant", "air_speed": "aero_load",
-            "corner_repeat": "bag_logger", "corner_future": "bag_logger"}
+            "corner_repeat": "bag_logger", "corner_future": "bag_logger", "forged_completion": "rig_supervisor"}
+TOPIC_OF = {"chassis_seq": ("plant_progress", ChassisState), "post_corner": ("post_state", PostState),
+            "post_seq": ("post_state", PostState), "air_speed": ("air_speed", Float64),
+            "corner_repeat": ("corner_state", CornerState), "corner_future": ("corner_state", CornerState),
+            "forged_completion": ("rig_events", RigEvent)}
 
 
 def _wait_matched(node, publisher, consumer: str, end: float) -> None:

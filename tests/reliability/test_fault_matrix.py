@@ -155,6 +155,11 @@ ROWS = [
     Row("stray post_state of another corner", _injected, "input rejected", post=STRAY, inject="post_corner"),
     Row("flood of post_state from the future", _injected, "input rejected", post=STRAY, inject="post_seq"),
     Row("air speed 1e300 and inf on air_speed", _injected, "input rejected", post=STRAY, inject="air_speed"),
+    # A forged completion (the post's profile_complete and the plant at its plan's last tick,
+    # from another process): it ended a 20 s run as complete at a tenth of it; the completion
+    # is not believed while a writer that is not the run's is on the supervisor's inputs.
+    Row("forged profile_complete and plant_progress at the planned tick", _injected, "FAULT forged_completion",
+        post=("test.duration_s:=20.0",), inject="forged_completion"),
     # Strays only the recorder reads (corner_state): stored as they came, and the run fails
     # naming them (it passed with them in the bag; a huge seq was "lost 999,999,999,990,200").
     Row("stray corner_state repeating tick 0 (only the recorder reads it)", _injected, "stray messages",

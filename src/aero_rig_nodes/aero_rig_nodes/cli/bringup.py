@@ -125,6 +125,7 @@ def run(args: argparse.Namespace, params_file: str) -> int:
             return 2
         _say(f"run {run_id}: {describe_test(args)}")
         start_nodes(nodes, params_file, _say, _progress.lines)
+        station.node.trusted_pids = {os.getpid(), *(n.proc.pid for n in nodes if n.proc is not None)}
         why = wait_armed(station, nodes, args)
         if why is None:
             station.node.start()

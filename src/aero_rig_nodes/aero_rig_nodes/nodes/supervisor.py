@@ -24,6 +24,7 @@ from aero_rig_msgs.msg import ChassisState, RigEvent, RunControl
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
+from aero_rig_nodes.nodes import writers
 from aero_rig_nodes.nodes.cdr import FixedLayout
 from aero_rig_nodes.nodes.common import TOPIC_PLANT_PROGRESS, TOPIC_RIG_EVENTS, TOPIC_RUN_CONTROL
 from aero_rig_nodes.nodes.supervision import RUN_CONTROL_QOS, STALL_GAP_S
@@ -64,6 +65,10 @@ class RunSupervisor(Node):
         self.complete_posts: dict[str, tuple[int, int]] = {}  # source -> (hold ticks, ticks)
         self.ready_nodes: set[str] = set()                     # names that said node_ready
         self.saturated: dict[str, int] = {}
+        # The run's processes (bringup's children and itself): the only writers the supervisor
+        # believes on its own inputs; a stranger seen there is named (``nodes.writers``).
+        self.trusted_pids: set[int] = set()
+        self.foreign_writers: dict[str, str] = {}   # GID hex -> who, seen during the run
         self.realtime: dict[str, dict] = {}          # node -> its real-time loop's statistics (bringup's)
         self.realtime_limits: dict[str, float] = {}  # the run's limits on them (none: not judged)
         self._first_trip_at: float | None = None
@@ -93,6 +98,15 @@ class RunSupervisor(Node):
         self.check_own_stall()
         self.beat += 1
         self._send()
+        self.check_writers()
+
+    def check_writers(self) -> dict[str, str]:
+        """The writers on plant_progress and rig_events that are not the run's, now (and kept)."""
+        if not self.trusted_pids or not writers.supported():
+            return {}
+        now = writers.foreign_writers(self, (TOPIC_PLANT_PROGRESS, TOPIC_RIG_EVENTS), self.trusted_pids)
+        self.foreign_writers.update(now)
+        return now
 
     def check_own_stall(self) -> None:
         """Call often (the heartbeat does; so should a loop that spins us): a gap since the
@@ -200,6 +214,11 @@ class RunSupervisor(Node):
         if self._first_trip_at is not None and time.monotonic() - self._first_trip_at >= self.trip_grace_s:
             return "trip"  # a short grace, so the HOLD and the plant's last ticks are recorded
         if self.complete():
+            strangers = self.check_writers()
+            if strangers:   # a completion another writer may have forged is not believed
+                self.add_fault("forged_completion", "the run's completion came with writers that are not the run's "
+                               "on its progress and events: " + ", ".join(sorted(strangers.values())))
+                return "fault"
             return "complete"
         if self.state == RunControl.STATE_RUN:
             silent = time.monotonic() - max(self._last_progress, self._own_stall_end)
@@ -227,7 +246,8 @@ class RunSupervisor(Node):
                        faults=list(self.faults), warnings=dict(self.warnings), rejected_inputs=dict(self.rejected),
                        foreign_messages=dict(self.foreign), exit_codes=dict(exit_codes or {}), wall_s=wall,
                        realtime={k: dict(v) for k, v in self.realtime.items()},
-                       realtime_limits=dict(self.realtime_limits))
+                       realtime_limits=dict(self.realtime_limits),
+                       foreign_writers=sorted(set(self.foreign_writers.values())))
         return decide(s, aborted_by=aborted_by, early_exits=early_exits)
 
     def publish_summary(self, summary: RunSummary) -> None:

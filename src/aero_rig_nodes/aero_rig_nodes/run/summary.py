@@ -77,6 +77,7 @@ class RunSummary:
     drops: dict[str, int] = field(default_factory=dict)            # topic -> messages lost by the recorder
     strays: dict[str, int] = field(default_factory=dict)           # topic -> this run's messages no rig node sent
     realtime: dict[str, dict] = field(default_factory=dict)        # node -> its real-time loop (timing.LoopStats)
+    foreign_writers: list[str] = field(default_factory=list)       # writers on the supervisor's inputs not of the run
     realtime_limits: dict[str, float] = field(default_factory=dict)  # deadline_miss_fraction, stale_input_fraction
     wall_s: float = math.nan
     verdict: str = "incomplete"

@@ -3,7 +3,7 @@
 A run passes when every planned tick ran, nothing tripped or faulted, no input was
 rejected, no node left early or stopped badly and the recorder lost nothing. Anything
 else fails, and the reason is the first cause in this order (one line; what, where,
-when): operator abort, trip, fault, rejected input, strays, early exit, recorder loss,
+when): operator abort, trip, fault, rejected input, strays, writers not of the run, early exit, recorder loss,
 real time not kept (a node's deadline misses or stale inputs beyond the run's limits,
 ``realtime_limits``), ticks missing, bad exit code. A node that stopped well but whose rclpy teardown hung at exit
 leaves by its exit watchdog's SIGALRM (nodes.lifecycle): that exit is noted, not failed, as
@@ -68,6 +68,9 @@ def _judge(s: RunSummary, aborted_by: str | None, early: dict[str, int | None]) 
     if strays:
         return "fail", ("stray messages with this run's id that no rig node sent (a second writer on the rig's "
                         "topics; in the bag as they came): " + ", ".join(f"{t} {n:,}" for t, n in strays.items()))
+    if s.foreign_writers:
+        return "fail", ("writers that are not the run's on its progress and events (whatever they sent may have "
+                        "been believed): " + ", ".join(s.foreign_writers))
     if early:
         return "fail", ", ".join(f"{node} exited early (code {code})" for node, code in early.items())
     lost = {t: n for t, n in s.drops.items() if n}
