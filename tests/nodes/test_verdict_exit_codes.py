@@ -26,3 +26,11 @@ def test_the_exit_watchdog_is_noted_not_failed():
 def test_the_watchdog_beside_a_bad_exit_still_fails():
     s = _run({"aero_load_fl": -EXIT_WATCHDOG_SIGNAL, "car_plant": 1})
     assert (s.verdict, s.reason) == ("fail", "car_plant stopped with exit code 1")
+
+
+def test_writers_not_of_the_run_are_noted_in_a_passed_run_not_failed():
+    """What a stranger sent is judged as it came (ignored, rejected, a stray); a forged completion
+    is the supervisor's fault (forged_completion); its mere presence is noted."""
+    s = decide(RunSummary(run_id=1, ticks_planned=100, ticks_completed=100,
+                          foreign_writers=["/rig_supervisor (pid 4242) on /rig_events"]))
+    assert s.verdict == "pass" and "1 writer(s) not of the run seen on its inputs" in s.reason, s.reason

@@ -3,7 +3,7 @@
 A run passes when every planned tick ran, nothing tripped or faulted, no input was
 rejected, no node left early or stopped badly and the recorder lost nothing. Anything
 else fails, and the reason is the first cause in this order (one line; what, where,
-when): operator abort, trip, fault, rejected input, strays, writers not of the run, early exit, recorder loss,
+when): operator abort, trip, fault, rejected input, strays, early exit, recorder loss,
 real time not kept (a node's deadline misses or stale inputs beyond the run's limits,
 ``realtime_limits``), ticks missing, bad exit code. A node that stopped well but whose rclpy teardown hung at exit
 leaves by its exit watchdog's SIGALRM (nodes.lifecycle): that exit is noted, not failed, as
@@ -68,9 +68,6 @@ def _judge(s: RunSummary, aborted_by: str | None, early: dict[str, int | None]) 
     if strays:
         return "fail", ("stray messages with this run's id that no rig node sent (a second writer on the rig's "
                         "topics; in the bag as they came): " + ", ".join(f"{t} {n:,}" for t, n in strays.items()))
-    if s.foreign_writers:
-        return "fail", ("writers that are not the run's on its progress and events (whatever they sent may have "
-                        "been believed): " + ", ".join(s.foreign_writers))
     if early:
         return "fail", ", ".join(f"{node} exited early (code {code})" for node, code in early.items())
     lost = {t: n for t, n in s.drops.items() if n}
@@ -96,6 +93,8 @@ def _judge(s: RunSummary, aborted_by: str | None, early: dict[str, int | None]) 
         notes.append(f"{len(s.parameter_changes)} parameter change(s) while running")
     if s.saturated_ticks:
         notes.append(f"{s.saturated_ticks:,} post ticks at an actuator limit")
+    if s.foreign_writers:   # e.g. a second rig's supervisor, refused on this domain: noted, as what it sent was
+        notes.append(f"{len(s.foreign_writers)} writer(s) not of the run seen on its inputs")   # judged on its own
     if s.realtime:
         node, stats = max(s.realtime.items(), key=lambda kv: float(kv[1].get("deadline_miss_fraction", 0.0)))
         notes.append(f"real time: at most {100 * float(stats.get('deadline_miss_fraction', 0.0)):.2g} % of "
