@@ -52,12 +52,12 @@ def make_executor(context=None):
     return EventsExecutor(context=context)
 
 
-def spin_until_stopped(executor, node, poll_s: float = 0.05) -> None:
+def spin_until_stopped(executor, node, poll_s: float = 0.2) -> None:
     """Spin until the node is asked to stop or the context shuts down.
 
     Jazzy's EventsExecutor.spin() does not wake for a signal, so we spin in bounded
-    windows (still in C++ between events) and check in between: 50 ms, a small part of the
-    second a node has to be gone once its supervisor died (20 wake-ups a second cost nothing).
+    windows (still in C++ between events) and check in between. 0.2 s: a window of 50 ms cost a
+    7-post run about 2 CPU-s more (each window's set-up in the executor), for 0.15 s sooner out.
     """
     from rclpy.task import Future
 
