@@ -76,7 +76,11 @@ def _check_params_file(rig: str, params_file: str):
     if not Path(params_file).is_file():
         raise UsageError(f"--params {params_file}: no such file")
     try:
-        car = RigParams.from_yaml(params_file) and None if rig == "quarter_car" else CarParams.from_yaml(params_file)
+        if rig == "quarter_car":
+            RigParams.from_yaml(params_file)
+            car = None
+        else:
+            car = CarParams.from_yaml(params_file)
     except ParameterError as err:
         raise UsageError(f"--params {params_file}: {err}") from err
     try:   # the nodes' own check, every key taken as one any rig node may declare

@@ -30,6 +30,7 @@ class NodeProcess:
     last_error: str | None = None   # the node's last 'error: ...' line on stderr
     realtime: dict | None = None    # its real-time loop's statistics (its last stdout line in real time)
     best_effort: bool = False       # a viewer's bridge: its exit is warned of, it does not end or fail the run
+    warned: bool = False            # a best-effort node's exit, said once
     _relays: list = field(default_factory=list)
 
     def start(self, params_file: str, env: dict[str, str], show_info: bool = True) -> None:

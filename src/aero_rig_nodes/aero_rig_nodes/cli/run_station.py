@@ -79,7 +79,7 @@ def wait_armed(station: Station, nodes: list[NodeProcess], args: argparse.Namesp
     """Spin until every node is up and heard; the reason if the run cannot start."""
     limit_s = min(STARTUP_TIMEOUT_S, args.timeout)
     end = time.monotonic() + limit_s
-    while not station.node.ready(names := [n.node_name for n in nodes if not (n.best_effort and n.stopped_by_us)]):
+    while not station.node.ready(names := [n.node_name for n in nodes if not n.warned]):
         station.spin(0.05)
         _warn_best_effort_exits(nodes, station.node)
         if station.signal:
@@ -131,8 +131,8 @@ def _warn_best_effort_exits(nodes: list[NodeProcess], sup) -> None:
     a viewer, and the recorder has every message)."""
     for name, code in early_exits(nodes, best_effort=True).items():
         node = next(n for n in nodes if n.node_name == name)
-        if not node.stopped_by_us:
-            node.stopped_by_us = True      # reported: not again, not stopped
+        if not node.warned:
+            node.warned = True
             sup.warnings["best_effort_exit"] = sup.warnings.get("best_effort_exit", 0) + 1
             print(f"[bringup] warning: {name} exited (code {code}); it is best effort (a viewer's bridge): "
                   "the run goes on without it", file=sys.stderr, flush=True)

@@ -283,7 +283,7 @@ class BagLogger(RigNode):
         """Stopped (a signal to every process at once) before the run's summary came while its
         supervisor lives: wait for it, so that the bag stores the verdict bringup prints (it
         stored 'incomplete: recording stopped' beside bringup's ABORTED)."""
-        return self.run_summary is None and self.supervisor_alive() and self.run.supervisor_alive()
+        return self.run_summary is None and self.supervisor_alive() and self.run.heartbeat_recent()
 
     def completed_summary(self, reason: str) -> RunSummary:
         """The supervisor's summary (or an 'incomplete' one) with what this recorder holds and lost."""

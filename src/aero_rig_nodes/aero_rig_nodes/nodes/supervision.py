@@ -107,7 +107,7 @@ class RunLink:
         if msg.state == RunControl.STATE_STOP and before != RunControl.STATE_STOP and self._on_stop:
             self._on_stop()
 
-    def supervisor_alive(self) -> bool:
+    def heartbeat_recent(self) -> bool:
         """A supervised node whose supervisor's heartbeat came within its timeout."""
         return self.timeout_s > 0 and not self.lost and time.monotonic() - self._last_beat < self.timeout_s
 
