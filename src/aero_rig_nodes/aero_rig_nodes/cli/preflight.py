@@ -99,6 +99,8 @@ def check_test(args: argparse.Namespace) -> list:
     moved); its segments go into the run's record (``args.segments``). The specs."""
     import yaml
 
+    from aero_rig_nodes.physics.yaml_text import load_yaml
+
     from aero_rig_nodes.physics.rigtest import TestSpecError, parse_sequence, specs_from_params
 
     try:
@@ -106,7 +108,7 @@ def check_test(args: argparse.Namespace) -> list:
         for item in args.post:
             name, _, text = item.partition(":=")
             if name.startswith("test."):
-                given[name] = yaml.safe_load(text)
+                given[name] = load_yaml(text)
         specs = specs_from_params(given)
         if args.test is not None and not args.test.strip():
             raise UsageError("--test is empty: name a test, or leave --test out for the posts' default")

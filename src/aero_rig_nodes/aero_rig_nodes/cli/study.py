@@ -111,16 +111,15 @@ def _verify(args: argparse.Namespace) -> int:
     import json
     import os
 
-    import yaml
-
     from aero_rig_nodes.analysis.study import read_results, study_from_dict
     from aero_rig_nodes.analysis.study.cases import OK
     from aero_rig_nodes.apps.study_graph import GRAPH_OBJECTIVES, compare, graph_case
+    from aero_rig_nodes.physics.yaml_text import load_yaml
 
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     out = Path(args.dir)
     meta = json.loads((out / "study.json").read_text())
-    data = yaml.safe_load((out / "study.yaml").read_text())
+    data = load_yaml((out / "study.yaml").read_text())
     spec = study_from_dict({**data, "car": meta["car"]})
     table = read_results(out)
     objective = next((o for o in spec.objectives if o in GRAPH_OBJECTIVES), None)

@@ -24,6 +24,7 @@ from typing import Any, Iterable, Mapping
 import yaml
 
 from aero_rig_nodes.nodes.common import NodeConfigError
+from aero_rig_nodes.physics.yaml_text import load_yaml
 
 __all__ = ["Override", "overrides_from_args", "check_overrides", "ROS_BUILTIN_PARAMS"]
 
@@ -55,7 +56,7 @@ def _read_params_file(path: str) -> Mapping[str, Any]:
     if not p.is_file():
         raise NodeConfigError(f"--params-file {path}: no such file")
     try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
+        data = load_yaml(p.read_text(encoding="utf-8"))
     except (yaml.YAMLError, UnicodeDecodeError) as err:
         first = str(err).splitlines()[0] if str(err) else type(err).__name__
         raise NodeConfigError(f"--params-file {path}: not valid YAML ({first})") from err
@@ -95,7 +96,7 @@ def overrides_from_args(args: Iterable[str], node_name: str) -> list[Override]:
             if not sep:
                 raise NodeConfigError(f"-p {args[i]!r}: expected NAME:=VALUE")
             try:
-                value = yaml.safe_load(text) if text else ""
+                value = load_yaml(text) if text else ""
             except yaml.YAMLError:
                 value = text
             out.append(Override(name, value, "-p", shared=False))

@@ -30,6 +30,7 @@ from typing import Any, Callable, ClassVar, Mapping, TypeVar
 import yaml
 
 from .errors import ParameterError
+from .yaml_text import load_yaml
 
 __all__ = ["QuarterCarParams", "WingParams", "RigParams", "STANDARD_GRAVITY_MPS2", "field_range"]
 
@@ -190,7 +191,7 @@ class RigParams:
         """Load a YAML parameter file; a YAML syntax error is a ParameterError too."""
         path = Path(path)
         try:
-            data = yaml.safe_load(path.read_text(encoding="utf-8"))
+            data = load_yaml(path.read_text(encoding="utf-8"))
         except yaml.YAMLError as err:
             raise ParameterError(f"{path}: not valid YAML: {err}") from err
         if data is None:

@@ -26,6 +26,7 @@ from aero_rig_nodes.bagio import BagMetadataError, BagReader, BagTruncatedError,
 from aero_rig_nodes.bagio.constants import PARAMS_KEY
 from aero_rig_nodes.physics import ParameterError, RigParams
 from aero_rig_nodes.physics.vehicle import AERO_MODELS, CarParams, VehicleConfig
+from aero_rig_nodes.physics.yaml_text import load_yaml
 from aero_rig_nodes.run import RunRefused, require_passed
 from aero_rig_nodes.run.gate import ALLOW_FLAG
 
@@ -191,7 +192,7 @@ def _custom_data(path: Path) -> dict:
     if not meta.is_file():
         return {}
     try:
-        info = yaml.safe_load(meta.read_text(encoding="utf-8"))["rosbag2_bagfile_information"]
+        info = load_yaml(meta.read_text(encoding="utf-8"))["rosbag2_bagfile_information"]
         return dict(info.get("custom_data") or {})
     except (OSError, yaml.YAMLError, KeyError, TypeError, AttributeError) as err:
         raise InputError(f"{meta}: is not rosbag2 metadata: {err}") from err

@@ -16,6 +16,7 @@ from typing import Any
 
 import yaml
 
+from aero_rig_nodes.physics.yaml_text import load_yaml
 __all__ = ["cmd_param", "cmd_topic_hz", "cmd_topic_info", "cmd_topic_pub", "cmd_node_info", "add_parsers"]
 
 _TYPE_WORDS = {1: ("Boolean", "bool_value"), 2: ("Integer", "integer_value"), 3: ("Double", "double_value"),
@@ -107,7 +108,7 @@ def _value_for(param_type: int, text: str):
     """The command line's value, as YAML (ros2 param's reading); a number where the parameter is
     one: YAML 1.1 reads ``1.0e30`` (no sign in its exponent) as a string, and an integer for a
     double is that double."""
-    value = yaml.safe_load(text)
+    value = load_yaml(text)
     if param_type == 3 and isinstance(value, int) and not isinstance(value, bool):
         return float(value)
     if param_type in (2, 3) and isinstance(value, str):
@@ -214,7 +215,7 @@ def cmd_topic_pub(args: argparse.Namespace) -> int:
     try:
         cls = _import_type(args.type)
         msg = cls()
-        values = yaml.safe_load(args.values) if args.values else {}
+        values = load_yaml(args.values) if args.values else {}
         _fill(msg, values or {})
     except (ValueError, TypeError, AttributeError, ImportError, AssertionError, yaml.YAMLError) as err:
         print(f"Failed to populate field: {err}", file=sys.stderr)

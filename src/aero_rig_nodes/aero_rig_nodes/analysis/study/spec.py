@@ -50,6 +50,7 @@ from aero_rig_nodes.physics import ParameterError, RigParams
 from aero_rig_nodes.physics.rigtest import TestSpec, TestSpecError, parse_test
 from aero_rig_nodes.physics.vehicle import CarParams
 from aero_rig_nodes.physics.vehicle.params import config_path
+from aero_rig_nodes.physics.yaml_text import load_yaml
 
 from ..errors import AnalysisError
 
@@ -145,7 +146,7 @@ class StudySpec:
     @property
     def digest(self) -> str:
         """What a results folder belongs to (the file's content, canonical)."""
-        data = yaml.safe_load(self.text) if self.text else {"name": self.name}
+        data = load_yaml(self.text) if self.text else {"name": self.name}
         return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
     @property
@@ -218,7 +219,7 @@ def load_study(path: str | Path) -> StudySpec:
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
-        data = yaml.safe_load(text)
+        data = load_yaml(text)
     except (OSError, yaml.YAMLError) as err:
         raise StudySpecError(f"{path}: cannot read the study: {err}") from err
     if not isinstance(data, Mapping):

@@ -22,6 +22,7 @@ import yaml
 
 from ..errors import ParameterError
 from ..params import RigParams, _unwrap_ros_params
+from ..yaml_text import load_yaml
 from .base import REGISTRY, Effect, LinearTerms, get_effect
 
 __all__ = ["EffectSet", "ParamDeclaration", "parameter_declarations", "write_params_yaml", "load_model"]
@@ -61,7 +62,7 @@ class EffectSet:
         """The ``effects`` section of a plain or ROS 2 params file (absent: no effects)."""
         path = Path(path)
         try:
-            data = yaml.safe_load(path.read_text(encoding="utf-8"))
+            data = load_yaml(path.read_text(encoding="utf-8"))
         except (OSError, yaml.YAMLError) as err:
             raise ParameterError(f"{path}: cannot read effects: {err}") from err
         if not isinstance(data, Mapping):
@@ -158,7 +159,7 @@ def load_model(path: str | Path) -> tuple[RigParams, EffectSet]:
     path = Path(path)
     effects = EffectSet.from_yaml(path)
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = load_yaml(path.read_text(encoding="utf-8"))
     except (OSError, yaml.YAMLError) as err:
         raise ParameterError(f"{path}: cannot read parameters: {err}") from err
     if isinstance(data, Mapping) and SECTION in data:  # plain file: RigParams is strict about keys

@@ -24,6 +24,7 @@ import yaml
 
 from ..errors import ParameterError
 from ..vehicle.config import VehicleConfig
+from ..yaml_text import load_yaml
 from .across_axle import AXLE_EFFECTS, car_effect
 from .base import REGISTRY
 from .car_terms import CAR_TERMS, apply_car_term, car_term_places
@@ -96,7 +97,7 @@ class PlacedEffects:
     def from_yaml(cls, path: str | Path) -> "PlacedEffects":
         path = Path(path)
         try:
-            data = yaml.safe_load(path.read_text(encoding="utf-8"))
+            data = load_yaml(path.read_text(encoding="utf-8"))
         except (OSError, UnicodeDecodeError, yaml.YAMLError) as err:
             raise ParameterError(f"{path}: cannot read the car's effects: {err}") from err
         if not isinstance(data, Mapping) or set(data) != {SECTION}:

@@ -35,6 +35,7 @@ from typing import Any, ClassVar, Mapping
 import yaml
 
 from ..errors import ParameterError
+from ..yaml_text import load_yaml
 from .schema import Section, choice, flag, number, section, vector
 
 __all__ = ["ChassisParams", "DamperParams", "AxleParams", "WingParams", "AeroMapParams", "AeroParams",
@@ -209,7 +210,7 @@ class CarParams(Section):
         """Load a ROS 2 params file (``<node or /**>: ros__parameters: car: ...``) or a plain YAML."""
         path = Path(path)
         try:
-            data = yaml.safe_load(path.read_text(encoding="utf-8"))
+            data = load_yaml(path.read_text(encoding="utf-8"))
         except (OSError, yaml.YAMLError) as err:
             raise ParameterError(f"{path}: cannot read parameters: {err}") from err
         if not isinstance(data, Mapping):
