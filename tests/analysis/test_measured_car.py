@@ -68,7 +68,8 @@ def test_the_record_round_trips_through_its_csv(tmp_path):
 
 def test_the_posts_and_loaders_go_to_the_cars_own_columns():
     rec = record()
-    road, loads, _, _ = car_inputs(rec, CONFIG)
+    inputs = car_inputs(rec, CONFIG)
+    road, loads = inputs.road_m, inputs.loader_force_N
     for i, c in enumerate(CORNERS):
         assert np.array_equal(road[:, CONFIG.corner_names.index(c.upper())], rec[f"post_{c}_m"])
     assert np.array_equal(loads[:, CONFIG.loader_names.index("rear")], rec["loader_rear_N"])
@@ -98,8 +99,10 @@ def test_a_record_outside_the_contract_is_refused_by_name(change, message):
     assert message in str(err.value) and str(err.value).startswith("lab.csv: ")
 
 
-def test_speed_without_loader_forces_is_refused_not_guessed():
+def test_speed_without_loader_forces_on_a_car_without_aero_is_refused_not_guessed():
+    """The car's aero model runs from the speed (tests/discrepancy/test_car_moving_air.py), but a
+    car whose file has no downforce has none to run."""
     t, channels = _minimal()
     channels["speed_mps"] = np.full(5, 50.0)
-    with pytest.raises(MeasuredDataError, match="speed_mps without loader forces"):
-        predict_car(validate_car(t, channels, "lab.csv"), CONFIG)
+    with pytest.raises(MeasuredDataError, match="speed_mps without loader forces, but the car"):
+        predict_car(validate_car(t, channels, "lab.csv"), CONFIG.with_aero("none"))

@@ -9,9 +9,9 @@ is then set against the car's, as the residual the loop has to explain.
 Stated choices:
 * the car starts at its static equilibrium under the record's first inputs (``start=
   "static"``): a DAQ record begins on a car already sagged under its loaders;
-* a record with ``speed_mps`` and no loader forces would need the wing's aero model run
-  from the speed: not yet part of the whole-car loop, refused by name; a record with
-  neither is a 4-post test in still air (no aero at all).
+* a record with ``speed_mps`` and no loader forces runs the car's nominal aero model from the
+  speed (``measured_car.car_inputs``: the aero closed inside the car, at the car file's trim
+  speed); a record with neither is a 4-post test in still air (no aero at all).
 """
 from __future__ import annotations
 
@@ -24,8 +24,8 @@ from numpy.typing import NDArray
 from aero_rig_nodes.physics.effects.on_car import CarEffect, CarEffectSimulator, run_together
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
 
-from ..measured import MeasuredDataError, MeasuredRecord
-from ..measured_car import LOADERS, CarInputs, car_inputs, model_outputs
+from ..measured import MeasuredRecord
+from ..measured_car import CarInputs, car_inputs, model_outputs
 
 __all__ = ["ChannelResidual", "predict_car", "run_on", "run_all_on", "channel_residuals"]
 
@@ -46,12 +46,9 @@ class ChannelResidual:
 def predict_car(record: MeasuredRecord, config: VehicleConfig, effects: Sequence[CarEffect] = (), *,
                 substeps: int | None = None) -> dict[str, NDArray[np.float64]]:
     """The car's value of every output channel of ``record`` (the record's channel names)."""
-    if record.has("speed_mps") and not record.has(LOADERS[0]):
-        raise MeasuredDataError(f"{record.source}: speed_mps without loader forces: the whole-car loop takes the "
-                                "loaders' measured forces (the wing's aero model from the speed is not in it yet)")
     inputs = car_inputs(record, config)
     outputs = model_outputs(record, config)
-    result = run_on(CarEffectSimulator(config, effects, record.dt_s, substeps=substeps), inputs)
+    result = run_on(CarEffectSimulator(config, effects, record.dt_s, substeps=substeps, aero=inputs.aero), inputs)
     return {channel: result[label] for channel, label in outputs.items()}
 
 

@@ -24,7 +24,7 @@ import numpy as np
 from scipy import optimize
 
 from aero_rig_nodes.physics.effects.across_axle import car_effect
-from aero_rig_nodes.physics.effects.on_car import CarEffect, CarEffectSimulator, place_effect
+from aero_rig_nodes.physics.effects.on_car import CarEffect, place_effect
 from aero_rig_nodes.physics.effects.car_terms import CAR_TERMS
 from aero_rig_nodes.physics.errors import ParameterError, PhysicsError
 from aero_rig_nodes.physics.vehicle.config import VehicleConfig
@@ -88,7 +88,7 @@ def indistinguishable(n_values: int) -> float:
 def _simulate(res: CarResidual, cand: Sequence[CarEffect], upto: int | None = None) -> np.ndarray:
     """The record's channels (its first ``upto`` samples) of the car with what is explained and the
     candidate (one effect at a corner, or at each corner of an axle)."""
-    return res.channels_of(res.run(CarEffectSimulator(res.config, res.effects + list(cand), res.dt), upto))
+    return res.channels_of(res.run(res.simulator(res.effects + list(cand)), upto))
 
 
 class _Fit:
@@ -142,10 +142,10 @@ class _Fit:
         placed = self.placed(x)
         try:
             if self.batched:
-                sim = CarEffectSimulator(res.config, res.effects + list(placed), res.dt)
+                sim = res.simulator(res.effects + list(placed))
                 outs = res.run_variants(sim, [[self.params(p)] * len(placed) for p in points], upto=self.n_fit)
             else:
-                outs = res.run_all([CarEffectSimulator(res.config, res.effects + list(self.placed(p)), res.dt)
+                outs = res.run_all([res.simulator(res.effects + list(self.placed(p)))
                                     for p in points], upto=self.n_fit)
         except PhysicsError:
             return np.zeros((self.n_fit * self.res.w0.shape[1], len(x)))

@@ -134,7 +134,7 @@ class CarResidual:
         self.road, self.loads = self.inputs.road_m, self.inputs.loader_force_N
         channels = model_outputs(record, config)
         self.channels = list(channels)
-        self.sim = CarEffectSimulator(config, self.effects, self.dt)
+        self.sim = self.simulator(self.effects)
         self.out = self.run(self.sim)
         labels = list(self.out.labels)
         self.rows = [labels.index(label) for label in channels.values()]
@@ -193,6 +193,11 @@ class CarResidual:
         (a zero-unknown channel about its own mean), less the load-cell noise's rectified part."""
         y = self._about_zero(self._raw_channels(result))
         return y - self.noise_bias[:len(y)]
+
+    def simulator(self, effects, config: VehicleConfig | None = None) -> CarEffectSimulator:
+        """The car (this residual's, or ``config``) with ``effects``, run as this record needs
+        (its aero closed inside when the record has the speed and no loader forces)."""
+        return CarEffectSimulator(self.config if config is None else config, effects, self.dt, aero=self.inputs.aero)
 
     def run(self, sim: CarEffectSimulator, upto: int | None = None):
         """``sim`` on this record's inputs (its first ``upto`` samples), as the nominal ran."""
@@ -318,7 +323,7 @@ def term_response(res: CarResidual, name: str, where: str, value: float, upto: i
 def term_responses(res: CarResidual, changes: Sequence[tuple[str, str, float]], upto: int | None = None
                    ) -> list[NDArray[np.float64]]:
     """``term_response`` of each (name, where, value), the cars stepped together where they hold forces."""
-    sims = [CarEffectSimulator(apply_car_term(res.config, name, where, value), res.effects, res.dt)
+    sims = [res.simulator(res.effects, apply_car_term(res.config, name, where, value))
             for name, where, value in changes]
     models = [res.channels_of(r) for r in res.run_all(sims, upto)]
     return [(model - res.base[:len(model)]) / res.sigma for model in models]

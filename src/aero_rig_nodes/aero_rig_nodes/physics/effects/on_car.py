@@ -15,6 +15,13 @@ point above the wheel: what a one-corner sprung-mass error is on a car). Nonline
 are held over each sub-step, evaluated at the state at its start (exponential Euler, the
 one-corner simulator's scheme and its sub-step rule, on that corner's wheel mass).
 
+A record without loader forces but with the car's speed (the loaders ran the rig's aero model
+and were not logged) takes the car with its aero closed inside instead (``aero="transient"``:
+``vehicle.statespace.car_lti``, the wings' apparent mass and circulatory lift and the map's
+ride-height stiffness about trim, through the loaders' force loop, no sample delay), its loader inputs then the constant
+``statics.aero_car_trim_input_N`` that hold it at its trim sag: the effects act on the same
+corner-force inputs, so an effect that moves the body moves the aero with it.
+
 The zero (the 7-post measured-data contract's): the car's static equilibrium under gravity
 with the posts at zero and no loader force. States are deviations from it, the loader
 inputs are the loaders' whole forces (positive down, their mean included), so an effect's
@@ -39,7 +46,7 @@ from ..errors import ParameterError, PhysicsError
 from ..lti import Lti
 from ..modal import ModalSimulator, discretise_exact
 from ..vehicle.config import VehicleConfig
-from ..vehicle.statespace import plant_lti
+from ..vehicle.statespace import AeroMode, car_lti, plant_lti
 from .base import FORCE_FIELDS, Effect, LinearTerms, Signals, get_effect
 from .corner_terms import CORNER_SIGNALS, fold_gains, force_columns, signal_rows, stiffness_gains
 from .holds import sample_road_velocity
@@ -162,13 +169,15 @@ def car_substeps(config: VehicleConfig, nonlinear: Sequence[CarEffect], dt_s: fl
          for ce in nonlinear] or [1]))
 
 
-def car_with_effects(config: VehicleConfig, effects: Sequence[CarEffect], *, added_mass: bool = False
-                     ) -> tuple[Lti, list[CarEffect]]:
+def car_with_effects(config: VehicleConfig, effects: Sequence[CarEffect], *, added_mass: bool = False,
+                     aero: AeroMode = "none") -> tuple[Lti, list[CarEffect]]:
     """The loader-driven car (default without the wings' apparent mass: still air) with the
     linear effects folded in, inputs ``road_m[c]``, ``loader_force_change_N[l]``,
     ``road_vel_mps[c]``, then the five forces of every corner (``<field>[c]``); and the
     nonlinear effects left to hold. ``added_mass``: the plant node's car (the wings' apparent
-    mass in its mass matrix, their circulatory force from the loaders)."""
+    mass in its mass matrix, their circulatory force from the loaders). ``aero`` other than
+    "none": the car with its aero closed inside (``car_lti``; its apparent mass whatever
+    ``added_mass``), the loader inputs then what holds it at trim (module docstring)."""
     linear, nonlinear = [], []
     for ce in effects:
         _corner_index(config, ce.corner)
@@ -183,7 +192,8 @@ def car_with_effects(config: VehicleConfig, effects: Sequence[CarEffect], *, add
         else:
             linear.append((ce, terms))
     config = _apply_masses(config, linear)
-    lti = plant_lti(config, added_mass=added_mass, corner_forces=True)
+    lti = (plant_lti(config, added_mass=added_mass, corner_forces=True) if aero == "none"
+           else car_lti(config, aero, corner_forces=True, loader_lag=True))
     n_drive = 2 * config.n_corners + len(config.loader_names)
     a, b, c, d = (np.array(m, float) for m in (lti.A, lti.B, lti.C, lti.D))
     columns = {name: force_columns(lti, name) for name in config.corner_names}
@@ -198,6 +208,16 @@ def car_with_effects(config: VehicleConfig, effects: Sequence[CarEffect], *, add
     return out, nonlinear
 
 
+def _padded(own, n_x: int):
+    """The own parts' hinges on a state with more than the mechanical states (the aero-closed
+    car's wake lags come after them and move no hinge)."""
+    if own is None or own.rows_x.shape[1] == n_x:
+        return own
+    rows = np.zeros((own.rows_x.shape[0], n_x))
+    rows[:, :own.rows_x.shape[1]] = own.rows_x
+    return own._replace(rows_x=rows)
+
+
 class CarEffectSimulator:
     """The loader-driven car with effects at its corners, at ``dt_s``: ``run(road, loaders)``, from the zero.
 
@@ -206,14 +226,14 @@ class CarEffectSimulator:
     the plant's ``NonlinearCar``'s hinges moved to the zero), held like the effects' forces."""
 
     def __init__(self, config: VehicleConfig, effects: Sequence[CarEffect], dt_s: float, *,
-                 substeps: int | None = None) -> None:
+                 substeps: int | None = None, aero: AeroMode = "none") -> None:
         if not (np.isfinite(dt_s) and dt_s > 0):
             raise ParameterError(f"dt_s = {dt_s!r}: must be > 0")
-        self.config, self.dt_s = config, float(dt_s)
-        self.sysc, self.nonlinear = car_with_effects(config, effects)
+        self.config, self.dt_s, self.aero = config, float(dt_s), aero
+        self.sysc, self.nonlinear = car_with_effects(config, effects, aero=aero)
         refuse_stick_slip([(ce.effect, ce.params) for ce in self.nonlinear], "the whole car's simulator")
         self.labels = tuple(self.sysc.output_labels)
-        self.own = own_parts(config, self.dt_s)
+        self.own = _padded(own_parts(config, self.dt_s), self.sysc.nstates)
         self.substeps = int(substeps) if substeps else max(car_substeps(config, self.nonlinear, self.dt_s),
                                                            self.own.substeps if self.own else 1)
         if self.substeps < 1:

@@ -25,12 +25,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..vehicle.config import VehicleConfig
-from ..vehicle.mechanics import stiffness_matrix
 from ..vehicle.simulate import held_forces, substeps_for
-from ..vehicle.statics import static_load_vector
+from ..vehicle.statics import trim_displacement
 from .base import FORCE_FIELDS
 
-__all__ = ["OwnParts", "own_parts", "trim_displacement"]
+__all__ = ["OwnParts", "own_parts"]
 
 
 class OwnParts(NamedTuple):
@@ -43,14 +42,6 @@ class OwnParts(NamedTuple):
     weight: NDArray[np.float64]      # (2 n_corners, n_hinges): suspension forces, then tyre forces
     columns: tuple[int, ...]         # the corner-force column of each weight row
     substeps: int                    # the plant's sub-steps for them at the tick
-
-
-def trim_displacement(config: VehicleConfig) -> NDArray[np.float64]:
-    """The plant's trim state measured from the zero: the linear car's static displacement
-    under the trim downforce at the axle lines (velocities zero), x = [q, q']."""
-    gravity_only = config.with_(trim_downforce_N=np.zeros_like(config.trim_downforce_N))
-    q = np.linalg.solve(stiffness_matrix(config), static_load_vector(config) - static_load_vector(gravity_only))
-    return np.concatenate([q, np.zeros_like(q)])
 
 
 def own_parts(config: VehicleConfig, dt_s: float) -> OwnParts | None:

@@ -5,7 +5,7 @@
 
 * ``plant_ss(config)``: the plant node's model. Mechanics plus the wings' apparent mass;
   every other aero force comes from outside on ``loader_force_change_N[...]``.
-* ``car_ss(config, aero)``: the car with its aerodynamics closed inside (no loader lag,
+* ``car_ss(config, aero)`` (``car_lti``, its matrices): the car with its aerodynamics closed inside (no loader lag,
   no sample delay): ``aero="transient"`` (Theodorsen with the config's C(s)),
   ``"quasi_steady"`` (C = 1) or ``"none"`` (no aero at all: no apparent mass, no map).
   Extra input ``longitudinal_acc_mps2``/``lateral_acc_mps2`` (active CG, full car only).
@@ -39,7 +39,7 @@ from .mechanics import (body_force_matrix, damping_matrix, loader_force_matrix, 
                         road_vel_force_matrix, stiffness_matrix, suspension_matrix, unsprung_matrix)
 
 __all__ = ["CORNER_FIELDS", "AeroMode", "input_labels", "output_labels", "state_labels", "plant_lti", "plant_ss",
-           "car_ss"]
+           "car_ss", "car_lti"]
 
 CORNER_FIELDS = ("sprung_disp_m", "unsprung_disp_m", "sprung_vel_mps", "unsprung_vel_mps", "sprung_acc_mps2",
                  "unsprung_acc_mps2", "suspension_compression_m", "tire_compression_m", "tire_load_change_N")
@@ -167,8 +167,21 @@ def plant_lti(config: VehicleConfig, *, added_mass: bool = True, corner_forces: 
 def car_ss(config: VehicleConfig, aero: AeroMode = "transient", *, map_stiffness: bool = True
            ) -> "control.StateSpace":
     """The car with its aerodynamics closed inside (what a car on a road would do; no loop delay)."""
-    import control
+    return car_lti(config, aero, map_stiffness=map_stiffness).to_control()
 
+
+def car_lti(config: VehicleConfig, aero: AeroMode = "transient", *, map_stiffness: bool = True,
+            corner_forces: bool = False, loader_lag: bool = False) -> Lti:
+    """``car_ss``'s matrices (``physics.lti.Lti``); ``corner_forces`` adds the held-force inputs
+    ``suspension_force_N[corner]``, ``tire_force_N[corner]`` after the others, as ``plant_lti``.
+
+    ``loader_lag``: the aero reaches the car through the rig's loaders (a car in still air on
+    the 7-post rig): every aero force but the wings' apparent mass (the plant carries it as
+    mass) passes the loaders' force loop, a first-order lag of ``loader_bandwidth_hz`` (0: an
+    ideal actuator, no lag), states ``loader_lag_N[dof]`` after the wake lags. One lag per
+    body DOF is the loaders' own for a rigid chassis: the same lag on every loader and a split
+    that maps three loaders onto three body DOF one to one commute. The force limit is not
+    in it (a linear model: a loader at its limit is the rig's fault to report, not the car's)."""
     if aero not in ("transient", "quasi_steady", "none"):
         raise ParameterError(f"aero = {aero!r}: must be 'transient', 'quasi_steady' or 'none'")
     cfg = config if aero != "quasi_steady" else config.with_(theodorsen_model="quasi_steady")
@@ -179,39 +192,74 @@ def car_ss(config: VehicleConfig, aero: AeroMode = "transient", *, map_stiffness
     n, nb, n_s, n_lag = cfg.n_dof, cfg.n_body, t.n_strips, t.lags.a.size
     n_w = n_s * n_lag
     inertial = cfg.n_body == 3
+    n_mech = f.shape[1]
     f = np.hstack([f, body_force_matrix_rows(cfg, t.inertial)]) if inertial else f
+    tire_col = None
+    if corner_forces:
+        tire_col = f.shape[1] + cfg.n_corners
+        f = np.hstack([f, -suspension_matrix(cfg).T, unsprung_matrix(cfg).T])
     n_u = f.shape[1]
+    # The aero's generalised force: F_a = K_a q + C_a q' + F_a,u u + E w (w the wake lags).
+    fa = np.zeros((n, n_u))
+    fa[:, n_mech:n_mech + (2 if inertial else 0)] = f[:, n_mech:n_mech + (2 if inertial else 0)]
+    f = f - fa
     # Downwash Q = Wq q + Wv q' (body part only), circulatory force D_c = G (d0 Q + sum w_i lag_i).
     wq = np.hstack([t.downwash_disp, np.zeros((n_s, n - nb))])
     wv = np.hstack([t.downwash_vel, np.zeros((n_s, n - nb))])
     circ_force = body_force_matrix(cfg, t.circ_rows) * t.circ_gain_Nspm     # (n, n_s) per unit C Q
-    k = k - circ_force @ (t.lags.feedthrough * wq)
-    c = c - circ_force @ (t.lags.feedthrough * wv)
+    ka = circ_force @ (t.lags.feedthrough * wq)
+    ca = circ_force @ (t.lags.feedthrough * wv)
     # m_a U theta' at the 3/4 chord.
     if nb == 3:
-        c = c - body_force_matrix(cfg, t.vel_rows) @ np.outer(t.vel_gain_Nsprad, np.eye(n)[1])
+        ca = ca + body_force_matrix(cfg, t.vel_rows) @ np.outer(t.vel_gain_Nsprad, np.eye(n)[1])
     # Steady map about trim: dF = k_map (axle_rows q_b - road under the axle).
     map_force = body_force_matrix(cfg, cfg.axle_rows)                       # (n, n_axles)
     axle_q = np.hstack([cfg.axle_rows, np.zeros((cfg.axle_x_m.size, n - nb))])
-    k = k - map_force @ t.map_stiffness_Npm @ axle_q
+    ka = ka + map_force @ t.map_stiffness_Npm @ axle_q
     road_cols = np.zeros((cfg.axle_x_m.size, n_u))
     road_cols[:, :cfg.n_corners] = cfg.axle_road_matrix
-    f = f - map_force @ t.map_stiffness_Npm @ road_cols
+    fa = fa - map_force @ t.map_stiffness_Npm @ road_cols
     # Wake lags: lag_ij' = p_ij (Q_i - lag_ij), force weight w_j p_ij... (C = d0 + sum w a/(k_r s + a)).
     poles = t.lag_poles_radps().reshape(-1)
     strip_of = np.repeat(np.arange(n_s), n_lag)
     a_w = np.diag(-poles)
     b_wx = poles[:, None] * np.hstack([wq, wv])[strip_of]
     e = circ_force[:, strip_of] * np.tile(t.lags.weights, n_s)
-    rows = _standard_rows(cfg, n_u, n_w)
-    _aero_rows(cfg, t, rows, wq, wv, strip_of, axle_q, road_cols)
-    mats = _assemble(m, k, c, f, rows, e, a_w, b_wx, np.zeros((n_w, n_u)))
+    lag_hz = cfg.loader_bandwidth_hz if loader_lag else 0.0
+    if lag_hz > 0:      # g' = w_bw (P^T F_a - g), the car driven by P g
+        a_w, b_wx, b_wu, e, dofs = _loader_lagged(2 * np.pi * lag_hz, ka, ca, fa, e, a_w, b_wx, nb)
+        rows = _standard_rows(cfg, n_u, a_w.shape[0], tire_col)
+        _aero_rows(cfg, t, rows, wq, wv, strip_of, axle_q, road_cols)
+        mats = _assemble(m, k, c, f, rows, e, a_w, b_wx, b_wu)
+    else:
+        rows = _standard_rows(cfg, n_u, n_w, tire_col)
+        _aero_rows(cfg, t, rows, wq, wv, strip_of, axle_q, road_cols)
+        mats = _assemble(m, k - ka, c - ca, f + fa, rows, e, a_w, b_wx, np.zeros((n_w, n_u)))
+        dofs = []
     inputs = input_labels(cfg) + (list(INERTIAL_INPUTS) if inertial else [])
+    if corner_forces:
+        inputs += _named("suspension_force_N", cfg.corner_names) + _named("tire_force_N", cfg.corner_names)
     outputs = (output_labels(cfg) + _named("circulatory_downforce_N", tuple(s.name for s in cfg.strips))
                + _named("map_downforce_change_N", cfg.axle_names))
     states = state_labels(cfg) + [f"wake_lag_{j + 1}[{cfg.strips[i].name}]" for i, j in
                                   zip(strip_of, np.tile(np.arange(n_lag), n_s))]
-    return control.ss(*mats, inputs=inputs, outputs=outputs, states=states)
+    states += [f"loader_lag_N[{state_labels(cfg)[i]}]" for i in dofs]
+    return Lti(*mats, inputs, outputs, states)
+
+
+def _loader_lagged(w_bw: float, ka: NDArray, ca: NDArray, fa: NDArray, e: NDArray, a_w: NDArray, b_wx: NDArray,
+                   n_body: int) -> tuple[NDArray, ...]:
+    """The extra states of ``car_lti(loader_lag=True)``: w = [wake lags, g], g the lagged aero
+    force on each DOF it acts on (the body's; a twisting chassis' twist too), the car driven by g."""
+    n, n_wake = ka.shape[0], a_w.shape[0]
+    dofs = [i for i in range(n) if i < n_body or np.any(np.hstack([ka[i], ca[i], fa[i], e[i]]))]
+    p = np.eye(n)[:, dofs]
+    m = len(dofs)
+    a = np.block([[a_w, np.zeros((n_wake, m))], [w_bw * p.T @ e, -w_bw * np.eye(m)]])
+    bx = np.vstack([b_wx, w_bw * p.T @ np.hstack([ka, ca])])
+    bu = np.vstack([np.zeros((n_wake, fa.shape[1])), w_bw * p.T @ fa])
+    drive = np.hstack([np.zeros((n, n_wake)), p])
+    return a, bx, bu, drive, dofs
 
 
 def body_force_matrix_rows(config: VehicleConfig, body_load: NDArray) -> NDArray:

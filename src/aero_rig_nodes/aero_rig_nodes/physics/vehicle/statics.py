@@ -20,10 +20,10 @@ from ..errors import PhysicsError
 from .config import VehicleConfig
 from .geometry import body_row
 from .mechanics import body_force_matrix, stiffness_matrix
-from .statespace import plant_lti
+from .statespace import AeroMode, car_lti, plant_lti
 
 __all__ = ["StaticState", "static_load_vector", "static_tire_load_N", "static_state", "platform_at_speed",
-           "trim_outputs"]
+           "trim_outputs", "trim_displacement", "aero_car_trim_input_N"]
 
 
 class StaticState(NamedTuple):
@@ -65,6 +65,33 @@ def trim_outputs(config: VehicleConfig, trim_load_N: NDArray[np.float64]) -> dic
         u[inputs.index(f"loader_force_change_N[{name}]")] = trim_load_N[j]
     x = lti.equilibrium(u)
     return dict(zip(lti.output_labels, lti.C @ x + lti.D @ u))
+
+
+def trim_displacement(config: VehicleConfig) -> NDArray[np.float64]:
+    """The plant's trim state measured from the zero: the linear car's static displacement
+    under the trim downforce at the axle lines (velocities zero), x = [q, q']."""
+    gravity_only = config.with_(trim_downforce_N=np.zeros_like(config.trim_downforce_N))
+    q = np.linalg.solve(stiffness_matrix(config), static_load_vector(config) - static_load_vector(gravity_only))
+    return np.concatenate([q, np.zeros_like(q)])
+
+
+def aero_car_trim_input_N(config: VehicleConfig, aero: AeroMode = "transient") -> NDArray[np.float64]:
+    """The constant ``loader_force_change_N`` inputs (one per loader) that hold the car with its
+    aero closed inside (``car_lti``) at its trim, measured from the zero.
+
+    ``car_lti``'s aero is about trim: the map's force is k_map (ride height change) on the
+    whole displacement. Measured from the zero (gravity alone), the steady aero at the car's
+    speed is the trim downforce at the trim sag and k_map about it: F = F_trim + k_map (h -
+    h_trim). These inputs are that F_trim - k_map h_trim (and whatever else the closed-in aero
+    makes of the static sag, e.g. a wing's circulatory force from a static pitch), solved
+    from the equilibrium: the car under them sits at ``trim_displacement``, as the rig's plant
+    sits at its trim under the loaders' trim loads."""
+    lti = car_lti(config, aero, loader_lag=True)
+    inputs = list(lti.input_labels)
+    cols = [inputs.index(f"loader_force_change_N[{name}]") for name in config.loader_names]
+    # Equilibrium body displacement per unit loader input: q_b = S L (0 = A x + B_L L).
+    s = np.linalg.solve(np.asarray(lti.A), -np.asarray(lti.B)[:, cols])[:config.n_body]
+    return np.linalg.solve(s, trim_displacement(config)[:config.n_body])
 
 
 def static_state(config: VehicleConfig) -> StaticState:
