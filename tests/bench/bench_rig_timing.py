@@ -6,7 +6,8 @@
 Reports, for the rig chosen (``nodes.rig_layout``: the quarter car's three tick nodes, or
 the 7-post rig's four posts, car plant and three loaders):
 - lockstep ticks per second at 1 kHz sim rate, every node in one process
-  (EventsExecutor), and every node in its own process (`ros2 run`), on a random road;
+  (EventsExecutor), and every node in its own process (`ros2 run`), on a random road; for
+  the latter, the CPU each node's process spends per tick (the floor two cores put on it);
 - the real-time mode in one process (soft real time, see nodes/timing.py): achieved
   rate, p50/p99 loop period and deadline-miss fraction at 250, 500 and 1000 Hz;
 - ``--profile N``: where the time of the one-process lockstep run goes (cProfile, the
@@ -89,18 +90,36 @@ def _value(v) -> str:
     return str(v)
 
 
+def _cpu_s(pid: int) -> float:
+    """A process's CPU seconds so far (user + system, /proc/<pid>/stat; `ros2 run` execs the node)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def lockstep_processes(rig: str, seconds: float) -> dict:
     """Each node its own process; the rate is measured from plant_progress arrivals (every 8th
-    tick: a watcher that woke for every tick would be a ninth process on the critical CPUs)."""
+    tick: a watcher that woke for every tick would be a ninth process on the critical CPUs).
+    Each node's CPU per tick: its process's CPU time (``_cpu_s``) read at the first arrival of
+    the measured window and at its last, over the ticks between (start-up and shut-down out)."""
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     node = rclpy.create_node("bench_watch", context=ctx)
     arrivals: list[tuple[int, float]] = []
-    node.create_subscription(ChassisState, "plant_progress", lambda raw: arrivals.append(
-        (CHASSIS.decode(raw).seq, time.perf_counter())), 1000, raw=True)
+    procs, names = [], []
+    cpu: dict[str, tuple[int, list[float]]] = {}
+    window = (1000, int((seconds + 1) * 1000))
+
+    def arrived(raw) -> None:
+        seq = CHASSIS.decode(raw).seq
+        arrivals.append((seq, time.perf_counter()))
+        for edge, key in zip(window, ("start", "end")):
+            if seq >= edge and key not in cpu:
+                cpu[key] = (seq, [_cpu_s(p.pid) for p in procs])
+
+    node.create_subscription(ChassisState, "plant_progress", arrived, 1000, raw=True)
     post = {**ROAD, "test.duration_s": seconds + 3.0}
-    procs = []
     for spec in rig_layout(rig, aero=True):
+        names.append(spec.name)
         params = {**spec.params, **(post if spec.role == "post" else {})}
         argv = ["ros2", "run", "aero_rig_nodes", spec.executable, "--ros-args", "-r", f"__node:={spec.name}"]
         argv += sum((["-p", f"{k}:={_value(v)}"] for k, v in params.items()), [])
@@ -114,8 +133,10 @@ def lockstep_processes(rig: str, seconds: float) -> dict:
             executor.spin_once(timeout_sec=0.05)
         seqs = [(s, t) for s, t in arrivals if 1000 <= s <= (seconds + 1) * 1000]
         (s0, t0), (s1, t1) = seqs[0], seqs[-1]
+        (c0, start), (c1, stop) = cpu["start"], cpu["end"]
+        per_tick = {name: 1e3 * (b - a) / (c1 - c0) for name, a, b in zip(names, start, stop)}
         return {"ticks": s1 - s0, "seconds": t1 - t0, "ticks_per_s": (s1 - s0) / (t1 - t0),
-                "processes": len(procs)}
+                "processes": len(procs), "cpu_ms_per_tick": per_tick}
     finally:
         for p in procs:
             if p.poll() is None:
@@ -167,6 +188,13 @@ def main() -> int:
         print(one["profile"], flush=True)
     multi = results["lockstep_processes"] = lockstep_processes(rig, args.seconds)
     print(f"[{rig}] lockstep, {multi['processes']} processes:        {multi['ticks_per_s']:8.0f} ticks/s", flush=True)
+    per_tick = multi["cpu_ms_per_tick"]
+    print(f"[{rig}] CPU per tick, each node's process (ms; /proc, {multi['ticks']} ticks):", flush=True)
+    for name, ms in per_tick.items():
+        print(f"    {name:24s} {ms:6.3f}", flush=True)
+    total = sum(per_tick.values())
+    print(f"    {'all nodes':24s} {total:6.3f}  (two cores: at most {2000.0 / total:.0f} ticks/s if the CPU "
+          "were all there is)", flush=True)
     for rate in () if args.skip_realtime else (250.0, 500.0, 1000.0):
         r = results[f"realtime_{rate:.0f}hz"] = realtime(rig, rate, args.seconds)
         print(f"[{rig}] real time {rate:6.0f} Hz: achieved {r['achieved_rate_hz']:7.1f} Hz, period p50 "
