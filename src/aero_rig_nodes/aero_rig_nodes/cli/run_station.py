@@ -17,6 +17,12 @@ RIG_NODE_PREFIXES = ("road_post", "quarter_car_plant", "car_plant", "aero_load",
 SUPERVISOR_TIMEOUT_S = 3.0   # nodes stop when the supervisor's heartbeat is gone this long
 STARTUP_TIMEOUT_S = 60.0     # every node up and heard within this
 LEASE_S = 6.0                # the DDS participant lease of the rig's Fast DDS profile (ros2_ws/dds)
+# How long a new run listens for a live rig before it starts: its supervisor's latched
+# run_control reaches us once DDS discovery has matched it, and a rig's processes starved of
+# CPU answer late. At 1.0 s a second rig on a saturated 2-core machine (the test suite at its
+# busiest) heard nothing, started, and was stopped only at its end by its supervisor's check
+# of foreign writers; 2.0 s costs every run a second more before its nodes start.
+DISCOVERY_S = 2.0
 
 
 class Station:
@@ -53,7 +59,7 @@ class Station:
         self.rclpy.try_shutdown()
 
 
-def other_rig(station, discovery_s: float = 1.0, lease_s: float = LEASE_S + 1.0) -> str | None:
+def other_rig(station, discovery_s: float = DISCOVERY_S, lease_s: float = LEASE_S + 1.0) -> str | None:
     """Why this run must not start on this ROS domain (another rig is live), or None.
 
     A supervisor heard (its heartbeat) is a live rig. Rig nodes on the graph may be a
