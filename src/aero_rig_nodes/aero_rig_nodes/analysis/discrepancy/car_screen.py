@@ -161,8 +161,9 @@ class CarResidual:
         if self.sim.own is None:
             self.floor = noise_floor(record, self.sim.sysc, self.rows, self.sigma)
         else:
+            measured = self.loads if self.inputs.aero == "none" else None    # the aero from the speed: no load cells
             self.floor, self.noise_bias, self.load_noise_variance = load_noise_response(
-                self.loads, record.rate_hz, self._with_loads, self.base, self.sigma, self.hold)
+                measured, record.rate_hz, self._with_loads, self.base, self.sigma, self.hold)
             self.base = self.base - self.noise_bias
             residual = residual + self.noise_bias
         self.w0 = residual / self.sigma
