@@ -155,9 +155,10 @@ class CarInputs(NamedTuple):
     loader_force_N: np.ndarray | None           # (N, 3), the car's loader order; None: no loaders
     road_vel_mps: np.ndarray | None             # (N, n_corners); None: not measured
     outputs_at: str                             # "sample" (a DAQ's) or "previous" (a rig plant's left limits)
-    aero: str = "none"                          # "transient": the nominal aero model closed inside (speed only)
+    aero: str = "none"                          # AERO_FROM_SPEED: the nominal aero model closed inside (speed only)
 
 
+AERO_FROM_SPEED = "transient"   # the car's aero model a record with the speed and no loader forces runs
 # A record's speed within this share of the car's trim speed is that speed: the aero model's
 # map and its trim downforce are the car file's at its air_speed_mps (a rig run at one speed).
 SPEED_TOLERANCE = 0.005
@@ -169,24 +170,23 @@ def _aero_from_speed(record: MeasuredRecord, config: VehicleConfig) -> np.ndarra
     the speed must be the car's trim speed throughout (``SPEED_TOLERANCE``)."""
     from ..physics.vehicle.statics import aero_car_trim_input_N
 
-    speed, trim = record["speed_mps"], config.air_speed_mps
-    worst = float(np.max(np.abs(speed - trim)))
     if not np.any(config.trim_downforce_N):
         raise MeasuredDataError(f"{record.source}: speed_mps without loader forces, but the car {config.name!r} "
                                 "has no aero model to run from it (no trim downforce)")
-    if worst > SPEED_TOLERANCE * trim:
+    speed, trim = record["speed_mps"], config.air_speed_mps
+    if float(np.max(np.abs(speed - trim))) > SPEED_TOLERANCE * trim:
         raise MeasuredDataError(
             f"{record.source}: speed_mps from {speed.min():.3f} to {speed.max():.3f} m/s; the car {config.name!r} "
             f"is trimmed at {trim:g} m/s (its file's aero.air_speed_mps) and the aero model runs at that speed "
             f"only (within {100 * SPEED_TOLERANCE:g} %): give the car file at the record's speed, or the loaders' forces")
-    return np.tile(aero_car_trim_input_N(config), (len(record), 1))
+    return np.tile(aero_car_trim_input_N(config, AERO_FROM_SPEED), (len(record), 1))
 
 
 def car_inputs(record: MeasuredRecord, config: VehicleConfig) -> CarInputs:
     """The posts, the loaders' forces and the posts' velocities in the car's order, and when
     the outputs were taken (``record.meta["outputs_at"]``: a rig bag's record says "previous").
     Without loader forces but with ``speed_mps``, the nominal aero model runs from the speed
-    (``aero`` "transient": the car with its aero closed inside, held at trim by constant inputs).
+    (``aero`` ``AERO_FROM_SPEED``: the car with its aero closed inside, held at trim by constant inputs).
 
     The contract's loaders are the 7-post rig's: front left, front right, rear (on the centre
     line); the car's loaders are matched by their places (left, right, centre)."""
@@ -200,7 +200,7 @@ def car_inputs(record: MeasuredRecord, config: VehicleConfig) -> CarInputs:
     outputs_at = str(record.meta.get("outputs_at", "sample"))
     if not record.has(LOADERS[0]):
         if record.has("speed_mps"):
-            return CarInputs(road, _aero_from_speed(record, config), vel, outputs_at, "transient")
+            return CarInputs(road, _aero_from_speed(record, config), vel, outputs_at, AERO_FROM_SPEED)
         return CarInputs(road, None, vel, outputs_at)
     if len(config.loader_names) != 3:
         raise MeasuredDataError(f"the car {config.name!r} has {len(config.loader_names)} loader(s): a 7-post "

@@ -99,9 +99,8 @@ def check_test(args: argparse.Namespace) -> list:
     moved); its segments go into the run's record (``args.segments``). The specs."""
     import yaml
 
-    from aero_rig_nodes.physics.yaml_text import load_yaml
-
     from aero_rig_nodes.physics.rigtest import TestSpecError, parse_sequence, specs_from_params
+    from aero_rig_nodes.physics.yaml_text import load_yaml
 
     try:
         given = {}

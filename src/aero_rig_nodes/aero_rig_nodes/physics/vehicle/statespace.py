@@ -193,7 +193,9 @@ def car_lti(config: VehicleConfig, aero: AeroMode = "transient", *, map_stiffnes
     n_w = n_s * n_lag
     inertial = cfg.n_body == 3
     n_mech = f.shape[1]
-    f = np.hstack([f, body_force_matrix_rows(cfg, t.inertial)]) if inertial else f
+    # Inputs: the mechanical ones, ax and ay (the active-CG load: an aero force), the held forces.
+    n_acc = len(INERTIAL_INPUTS) if inertial else 0
+    f = np.hstack([f, np.zeros((n, n_acc))])
     tire_col = None
     if corner_forces:
         tire_col = f.shape[1] + cfg.n_corners
@@ -201,8 +203,8 @@ def car_lti(config: VehicleConfig, aero: AeroMode = "transient", *, map_stiffnes
     n_u = f.shape[1]
     # The aero's generalised force: F_a = K_a q + C_a q' + F_a,u u + E w (w the wake lags).
     fa = np.zeros((n, n_u))
-    fa[:, n_mech:n_mech + (2 if inertial else 0)] = f[:, n_mech:n_mech + (2 if inertial else 0)]
-    f = f - fa
+    if inertial:
+        fa[:, n_mech:n_mech + n_acc] = body_force_matrix_rows(cfg, t.inertial)
     # Downwash Q = Wq q + Wv q' (body part only), circulatory force D_c = G (d0 Q + sum w_i lag_i).
     wq = np.hstack([t.downwash_disp, np.zeros((n_s, n - nb))])
     wv = np.hstack([t.downwash_vel, np.zeros((n_s, n - nb))])
