@@ -27,10 +27,10 @@ from aero_rig_nodes.physics.vehicle.statics import trim_outputs
 
 from .f4_truth import CORNERS, channel_noise
 
-__all__ = ["moving_air_record", "loop_channels"]
+__all__ = ["moving_air_record", "loop_channels", "random_road"]
 
 
-def _road(n: int, dt: float, rng: np.random.Generator) -> np.ndarray:
+def random_road(n: int, dt: float, rng: np.random.Generator) -> np.ndarray:
     """A random road on the four posts, 0.5-20 Hz, 3 mm RMS each, faded in over 0.5 s."""
     spec = np.fft.rfft(rng.standard_normal((n, 4)), axis=0)
     f = np.fft.rfftfreq(n, dt)
@@ -80,7 +80,7 @@ def moving_air_record(params: CarParams, *, rate_hz: float = 500.0, seconds: flo
         rates = config.dampers.linear_Nspm.copy()
         rates[corner] += delta
         config = config.with_(dampers=type(config.dampers).linear(rates))
-    channels = loop_channels(config, _road(n, dt, rng), dt)
+    channels = loop_channels(config, random_road(n, dt, rng), dt)
     if noise:
         for name in channels:
             if not name.startswith(("post_", "speed_")):
